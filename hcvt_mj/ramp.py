@@ -50,11 +50,13 @@ from hcvt_mj.vehicle_dynamics import tyre_torque_hat
 Config = Literal["paper", "realistic"]
 CONFIGS: tuple[Config, ...] = ("paper", "realistic")
 CONTROL_DT = 0.01          # s: controllers at 100 Hz (the recording wants >= 100 Hz scalars)
-# s, default timestep per config. paper: 2 ms, the ramp's cross-check figures (we_hat, T_hat,
-# Te_hat, alpha, saturation, tyre slip) equal those at 1 ms to 3 digits and it halves the cost
-# (.notes/bench.md: issue 6's real-time factor of 50 is out of reach at 1 ms); realistic: the
-# drivetrain's 1 ms, which its compressible line was tuned for.
-TIMESTEPS: Mapping[Config, float] = MappingProxyType({"paper": 2e-3, "realistic": 1e-3})
+# s, default timestep per config. paper: 2.5 ms (4 steps per control update), the ramp's
+# cross-check figures (we_hat, T_hat, Te_hat, alpha, saturation, tyre slip, held engine speed)
+# equal those at 1 ms to 3 digits (``python -m validation.step_profile --dt-check``) at 40 % of
+# the steps; at 10/3 ms the couplings' settled velocity residual reaches 1e-4 rad/s, at 5 ms the
+# held engine speed leaves 5e-3 (.notes/bench3.md); realistic: the drivetrain's 1 ms, which its
+# compressible line was tuned for (the line has a stability limit: hydrostat.stable_timestep).
+TIMESTEPS: Mapping[Config, float] = MappingProxyType({"paper": 2.5e-3, "realistic": 1e-3})
 SETTLE_AFTER_SHIFT = 0.5   # s left out of the cross-check after each shift (issue 5)
 RATIO_KIND = "as_built"    # the ratios the model is built with (from the pitch radii)
 DRIVER_BANDWIDTH = 2.0     # rad/s, the driver's speed loop (see .notes/ramp.md)
@@ -705,7 +707,7 @@ def main(argv: list[str] | None = None) -> int:
                         "compressible line, losses")
     p.add_argument("--vehicle", type=Path, default=None,
                    help="vehicle TOML in the format of hcvt_mj/vehicles/ranger_1997.toml")
-    p.add_argument("--dt", type=float, default=None, help="timestep in s (default: 0.002 paper, 0.001 realistic)")
+    p.add_argument("--dt", type=float, default=None, help="timestep in s (default: 0.0025 paper, 0.001 realistic)")
     p.add_argument("--out", type=Path, default=Path("logs/ramp.rrd"), help="Rerun recording")
     p.add_argument("--spawn", action="store_true", help="stream to a live Rerun viewer too")
     p.add_argument("--no-record", action="store_true", help="write no recording")

@@ -17,8 +17,16 @@
   </asset>
 
   <worldbody>
-    <geom name="floor" size="0 0 0.05" type="plane" contype="0" material="road"/>
+    <geom name="floor" size="0 0 0.05" type="plane" contype="0" conaffinity="0" material="road"/>
     <camera name="track" quat="0.753323 0.589006 -0.180186 -0.230453" pos="-4 -8 3" mode="trackcom"/>
     <light name="sun" pos="0 0 50" type="directional"/>
   </worldbody>
+
+  <!-- the tyres on the road: explicit pairs (add_tyre_contacts) -->
+  <contact>
+    <pair geom1="floor" geom2="rear_left_wheel_tyre" name="rear_left_wheel_road" solref="0.01"/>
+    <pair geom1="floor" geom2="rear_right_wheel_tyre" name="rear_right_wheel_road" solref="0.01"/>
+    <pair geom1="floor" geom2="front_left_wheel_tyre" name="front_left_wheel_road" solref="0.01"/>
+    <pair geom1="floor" geom2="front_right_wheel_tyre" name="front_right_wheel_road" solref="0.01"/>
+  </contact>
 </mujoco>

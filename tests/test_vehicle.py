@@ -97,12 +97,52 @@ def test_wheels_sit_at_wheelbase_and_track_with_the_papers_radius(car):
 def test_collision_and_visual_geoms_are_apart(car):
     _, model = car
     floor = model.geom(vm.FLOOR).id
+    # the contype/conaffinity filter: only the tyres may collide (with a floor of conaffinity 1);
+    # the scene's floor collides with nothing that way ...
+    assert model.geom_contype[floor] == 0 and model.geom_conaffinity[floor] == 0
     for g in range(model.ngeom):
         name = model.geom(g).name
-        touches_floor = bool(model.geom_contype[g] & model.geom_conaffinity[floor]
-                             or model.geom_conaffinity[g] & model.geom_contype[floor])
         if g != floor:
-            assert touches_floor == name.endswith("_tyre"), name
+            assert bool(model.geom_contype[g] or model.geom_conaffinity[g]) == name.endswith("_tyre"), name
+    # ... and touches each tyre through one explicit pair
+    pairs = {model.pair(p).name: {int(model.pair_geom1[p]), int(model.pair_geom2[p])}
+             for p in range(model.npair)}
+    assert pairs == {name: {floor, model.geom(tyre).id} for name, tyre in vm.tyre_pairs()}
+
+
+def test_tyre_pairs_are_the_contacts_the_tyres_make_with_any_floor(car):
+    """The pairs carry the parameters MuJoCo mixes for a tyre on a floor of default conaffinity
+    (the tyre's priority decides): the same settled car and the same 0.5 s of driving, to float
+    rounding, as on such a floor without pairs."""
+    variant, with_pairs = car
+    # the parameters, each (the run below cannot see friction: the tyres stay inside the cone)
+    for p in range(with_pairs.npair):
+        tyre = max(with_pairs.pair_geom1[p], with_pairs.pair_geom2[p])   # the floor is geom 0
+        slide, spin, roll = with_pairs.geom_friction[tyre]
+        np.testing.assert_array_equal(with_pairs.pair_friction[p], [slide, slide, spin, roll, roll])
+        np.testing.assert_array_equal(with_pairs.pair_solref[p], with_pairs.geom_solref[tyre])
+        np.testing.assert_array_equal(with_pairs.pair_solimp[p], with_pairs.geom_solimp[tyre])
+        assert with_pairs.pair_dim[p] == with_pairs.geom_condim[tyre] == 3
+    spec = vm.scene_spec(DESIGN, variant)
+    for name, _ in vm.tyre_pairs():
+        spec.delete(spec.pair(name))
+    spec.geom(vm.FLOOR).conaffinity = 1
+    filtered = spec.compile()
+    assert filtered.npair == 0
+    runs = []
+    for model in (with_pairs, filtered):
+        data = _settled(model)
+        vm.set_rolling(model, data, 10.0)
+        data.ctrl[model.actuator("engine_torque").id] = 40.0
+        mujoco.mj_step(model, data, int(round(0.5 / model.opt.timestep)))
+        assert data.ncon == 4
+        runs.append((data.qpos.copy(), data.qvel.copy(),
+                     np.sort([data.contact[i].dist for i in range(data.ncon)])))
+    # measured equal bit for bit; 1e-9 (m, rad, m/s, rad/s) leaves room for a MuJoCo build that
+    # orders the solver's sums otherwise. A solref of 0.012 s instead of 0.01 s moves the state by
+    # 2e-2, a solimp width of 0.96 instead of 0.95 by 1e-3
+    for a, b in zip(*runs):
+        np.testing.assert_allclose(a, b, atol=1e-9, rtol=0)
 
 
 # --- road load of Eq. 1 ----------------------------------------------------------------------

@@ -15,7 +15,7 @@ and pass/fail. Rounds of (a), (b), (c) repeat ``--repeats`` times and the best o
 machine is shared, so the minimum is the figure least disturbed by other load); (a) is replayed
 in each round too.
 
-The timestep is the config's default (``hcvt_mj.ramp.TIMESTEPS``: 2 ms for ``paper``, 1 ms for
+The timestep is the config's default (``hcvt_mj.ramp.TIMESTEPS``: 2.5 ms for ``paper``, 1 ms for
 ``realistic``) unless ``--dt`` is given; it is printed with the figures. Beside the wall times it
 prints the main thread's CPU time of (b) and (c) (``time.thread_time``): on a shared machine the
 wall time also counts the time other processes took the core, the CPU time does not.

@@ -10,7 +10,7 @@ The measurements behind the choices of ``validation.bench`` (see .notes/bench.md
    the former cylinder tyres (two contacts per tyre instead of one),
    replayed interleaved from the same recorded states, best of ``--rounds`` (wall clock: on a shared
    machine only the ratios measured in one run mean something);
-4. the paper ramp at 1 ms and at 2 ms (``--dt-check``): the issue-5 cross-check figures and the
+4. the paper ramp at 1, 2 and 2.5 ms (the default) (``--dt-check``): the issue-5 cross-check figures and the
    couplings' velocity error (largest ``|J qvel|`` of the equality rows), overall and leaving out
    0.5 s after each shift.
 
@@ -99,17 +99,17 @@ def _replay(model: mujoco.MjModel, trajectory, nstep: int) -> float:
 
 
 def dt_check() -> None:
-    """Section 4: the paper ramp at 1 and 2 ms."""
+    """Section 4: the paper ramp at 1, 2 and 2.5 ms."""
     from hcvt_mj.params import ranger
     from hcvt_mj.ramp import build_ramp_model, run_ramp
     from validation.ramp import ISSUE_LIMIT, differences
 
     design = ranger()
-    print("\n4. paper ramp at 1 ms and 2 ms: issue-5 cross-check (0.5 s after shifts left out) and "
+    print("\n4. paper ramp at 1, 2 and 2.5 ms: issue-5 cross-check (0.5 s after shifts left out) and "
           "coupling velocity error")
     keys = ("we_hat", "T_hat", "Te_hat", "alpha (absolute)", "saturation intervals (t_hat)",
             "largest tyre slip")
-    for dt in (1e-3, 2e-3):
+    for dt in (1e-3, 2e-3, 2.5e-3):
         model = build_ramp_model("paper", design, dt)
         vel: list[float] = []
 
