@@ -80,10 +80,28 @@ class RampDiverged(RuntimeError):
 
 
 class Recorder(Protocol):
-    """What :func:`run_ramp` needs of a recorder (``hcvt_mj.recording.RampRecorder``)."""
+    """What :func:`run_ramp` needs of a recorder (``hcvt_mj.recording.RampRecorder``): it gets the
+    run's samples as arrays, a block per ``chunk_seconds`` of sim time (and the rest at the end,
+    or when the run stops on an error or Ctrl-C)."""
 
-    def record(self, t: float, data: mujoco.MjData | None = None,
-               values: dict[str, float] | None = None) -> None: ...
+    chunk_seconds: float
+
+    def columns(self, t: Array, values: Mapping[str, Array], *, qpos: Array | None = None,
+                qvel: Array | None = None) -> None: ...
+
+
+Observer = Callable[[float, mujoco.MjData], None]
+
+# what run_ramp hands a recorder: (entity path, RampResult column, divisor to the unit), plus
+# driver/speed_error_hat (reference minus measured w_hat) and the shafts and poses from qvel, qpos
+RECORDED: tuple[tuple[str, str, float], ...] = (
+    ("ramp/wheel_speed_hat", "w_hat", 1.0), ("ramp/gear_ratio", "Nt", 1.0),
+    ("ramp/alpha", "alpha", 1.0), ("ramp/engine_speed_hat", "we_hat", 1.0),
+    ("ramp/tire_torque_hat", "T_hat", 1.0), ("ramp/engine_torque_hat", "Te_hat", 1.0),
+    ("hydraulics/pressure_mpa", "P", 1e6), ("ramp/saturated", "saturated", 1.0),
+    ("tyres/rear/slip", "slip", 1.0), ("hydraulics/relief_active", "relief", 1.0),
+    ("gearbox/engaged", "engaged", 1.0),
+)
 
 
 @dataclass(frozen=True)
@@ -425,7 +443,8 @@ class RotatingInertia:
 def run_ramp(config: Config = "paper", design: Design | None = None, *,
              model: mujoco.MjModel | None = None, dt: float | None = None,
              control_dt: float = CONTROL_DT, duration: float | None = None,
-             recorder: Recorder | None = None, engine: EngineData | None = None,
+             recorder: Recorder | None = None, observer: Observer | None = None,
+             engine: EngineData | None = None,
              bandwidth: float = DRIVER_BANDWIDTH, engine_damping: float = ENGINE_DAMPING,
              synchronised_shifts: bool | None = None, leakage_correction: bool = True,
              progress: Callable[[float, float], None] | None = None) -> RampResult:
@@ -433,12 +452,16 @@ def run_ramp(config: Config = "paper", design: Design | None = None, *,
 
     ``design`` defaults to the Ranger; ``model`` (from :func:`build_ramp_model`) is built when not
     given; ``duration`` (s) defaults to the whole ramp, 10 tau; ``recorder`` (None: no recording)
-    gets ``record(t, data, values)`` once per update; ``bandwidth`` (rad/s) is the driver's speed
-    loop (:func:`hcvt_mj.controllers.driver_gains`); ``progress(t, duration)`` is called about once
-    per simulated second. Raises :class:`RampDiverged` on a non-finite state or a MuJoCo warning.
-    With the plugin's losses (realistic config) the swash plate makes up the line's leakage at the
-    measured pressure (``hydrostat.leakage_alpha``; ``leakage_correction=False``: Eq. 43 alone) and
-    the driver's feed-forward adds the power the hydrostat dissipates (``hydrostat.dissipation``).
+    gets the samples (the :data:`RECORDED` columns, the speed error, the qpos and qvel rows) as
+    arrays every ``recorder.chunk_seconds`` and the rest when the run ends, however it ends;
+    ``observer(t, data)`` (None: none) is called at every sample, after the commands are set and
+    before the steps to the next one (for diagnostics that need the MjData); ``bandwidth``
+    (rad/s) is the driver's speed loop (:func:`hcvt_mj.controllers.driver_gains`);
+    ``progress(t, duration)`` is called about once per simulated second. Raises
+    :class:`RampDiverged` on a non-finite state or a MuJoCo warning. With the plugin's losses
+    (realistic config) the swash plate makes up the line's leakage at the measured pressure
+    (``hydrostat.leakage_alpha``; ``leakage_correction=False``: Eq. 43 alone) and the driver's
+    feed-forward adds the power the hydrostat dissipates (``hydrostat.dissipation``).
     """
     from hcvt_mj.drivetrain import DIGEST_SIGN, Couplings
     from hcvt_mj.hydrostat import (Losses, leakage_alpha, leakage_coefficient, model_losses,
@@ -525,92 +548,113 @@ def run_ramp(config: Config = "paper", design: Design | None = None, *,
     J_engine = _diagonal_inertia(model, data, probe.engine_dof)
     engaged = True
     alpha_set = alpha
-    for i in range(K0 + K + 1):
-        k = i - K0            # the sample index; k < 0 is the pre-roll (not recorded)
-        t = k * control_dt
-        if k == 0:
-            data.time = 0.0   # the ramp starts
-        wl, wr, we, v = probe.speeds(data)
-        w = 0.5 * (wl + wr)
-        if (not math.isfinite(w) or abs(data.time - t) > 0.5 * control_dt  # MuJoCo reset the data
-                or (i % WARNING_EVERY == 0 and _warnings(data) != base_total)):
-            why = ", ".join(new_warnings(data, base_warnings)) or "non-finite wheel speed"
-            raise RampDiverged(f"simulation diverged within the control period ending at sim "
-                               f"time t = {t:.3f} s (t_hat = {t / n.tau:.4f}): {why}")
-        w_hat = w / n.wo
-        if i > 0:
+
+    # the recording: the table's columns and these rows, handed over a chunk at a time
+    recording = recorder is not None
+    chunk = max(1, int(round(recorder.chunk_seconds / control_dt))) if recorder is not None else 0
+    qpos_rows = np.zeros((K + 1, model.nq)) if recording else np.zeros((0, model.nq))
+    qvel_rows = np.zeros((K + 1, model.nv)) if recording else np.zeros((0, model.nv))
+    sent = filled = 0      # rows handed to the recorder, rows of the table filled
+
+    def send(upto: int) -> None:
+        nonlocal sent
+        if recorder is None or sent < 0 or upto <= sent:
+            return
+        a, sent = sent, -1                         # -1 until it returns: a failed recorder is not retried
+        rows = table[a:upto]
+        values = {path: rows[:, _COLUMNS.index(col)] / d for path, col, d in RECORDED}
+        values["driver/speed_error_hat"] = ref_w_hat[K0 + a:K0 + upto] - rows[:, _COLUMNS.index("w_hat")]
+        recorder.columns(rows[:, 0], values, qpos=qpos_rows[a:upto], qvel=qvel_rows[a:upto])
+        sent = upto
+
+    try:
+        for i in range(K0 + K + 1):
+            k = i - K0            # the sample index; k < 0 is the pre-roll (not recorded)
+            t = k * control_dt
+            if k == 0:
+                data.time = 0.0   # the ramp starts
+            wl, wr, we, v = probe.speeds(data)
+            w = 0.5 * (wl + wr)
+            if (not math.isfinite(w) or abs(data.time - t) > 0.5 * control_dt  # MuJoCo reset the data
+                    or (i % WARNING_EVERY == 0 and _warnings(data) != base_total)):
+                why = ", ".join(new_warnings(data, base_warnings)) or "non-finite wheel speed"
+                raise RampDiverged(f"simulation diverged within the control period ending at sim "
+                                   f"time t = {t:.3f} s (t_hat = {t / n.tau:.4f}): {why}")
+            w_hat = w / n.wo
+            if i > 0:
+                if engaged:
+                    new = next_gear(w_hat, gear, design)
+                    if new != gear:
+                        gear, Nt = new, design.gear_ratios[new]
+                        if synchronise:        # declutch; engage once the engine has its speed
+                            engaged = False
+                            data.eq_active[gearbox_eq] = 0
+                            alpha_from, sync_start = alpha, t
+                        else:                  # the paper's instantaneous shift (Eq. 44)
+                            couplings.shift(data, Nt)
+                if leak_on:
+                    leak = leakage_alpha(float(data.act[probe.pressure_adr]), w2_per_Nt / Nt, hs.Vp,
+                                         hs.Vm, losses)
+                alpha, saturated = swash_plate(w_hat, Nt, ratios, hs, leak)
+                if not engaged:        # move the swash plate to its new angle in SYNC_ALPHA_TIME
+                    blend = min(1.0, (t - sync_start) / SYNC_ALPHA_TIME)
+                    alpha = alpha_from + blend * (alpha - alpha_from)
+                if alpha != alpha_set:
+                    couplings.set_alpha(data, alpha)
+                    alpha_set = alpha
+            if not engaged:
+                # the engine speed of the new gear from the measured wheel speed (Eq. 26) ...
+                we_sync = kinematic_engine_speed(w, alpha - leak, Nt, ratios, hs)
+                # ... and the one measured on shaft 3 (Eq. 5): engage when both agree with we
+                we_shaft3 = Nt * shaft3_sign * float(data.qvel[shaft3_dof])
+                tol = SYNC_TOLERANCE * n.weo
+                if (t - sync_start >= SYNC_ALPHA_TIME and abs(we - we_sync) <= tol
+                        and abs(we - we_shaft3) <= tol) or t - sync_start >= SYNC_TIMEOUT:
+                    couplings.shift(data, Nt)
+                    couplings.zero_residual(data, gearbox_eq)   # the shafts turned freely meanwhile
+                    data.eq_active[gearbox_eq] = 1
+                    engaged = True
+                else:
+                    Te, clipped = synchronising_torque(we, we_sync, J_engine, SYNC_TIME, lo, hi), False
             if engaged:
-                new = next_gear(w_hat, gear, design)
-                if new != gear:
-                    gear, Nt = new, design.gear_ratios[new]
-                    if synchronise:        # declutch; engage once the engine has its speed
-                        engaged = False
-                        data.eq_active[gearbox_eq] = 0
-                        alpha_from, sync_start = alpha, t
-                    else:                  # the paper's instantaneous shift (Eq. 44)
-                        couplings.shift(data, Nt)
-            if leak_on:
-                leak = leakage_alpha(float(data.act[probe.pressure_adr]), w2_per_Nt / Nt, hs.Vp,
-                                     hs.Vm, losses)
-            alpha, saturated = swash_plate(w_hat, Nt, ratios, hs, leak)
-            if not engaged:        # move the swash plate to its new angle in SYNC_ALPHA_TIME
-                blend = min(1.0, (t - sync_start) / SYNC_ALPHA_TIME)
-                alpha = alpha_from + blend * (alpha - alpha_from)
-            if alpha != alpha_set:
-                couplings.set_alpha(data, alpha)
-                alpha_set = alpha
-        if not engaged:
-            # the engine speed of the new gear from the measured wheel speed (Eq. 26) ...
-            we_sync = kinematic_engine_speed(w, alpha - leak, Nt, ratios, hs)
-            # ... and the one measured on shaft 3 (Eq. 5): engage when both agree with we
-            we_shaft3 = Nt * shaft3_sign * float(data.qvel[shaft3_dof])
-            tol = SYNC_TOLERANCE * n.weo
-            if (t - sync_start >= SYNC_ALPHA_TIME and abs(we - we_sync) <= tol
-                    and abs(we - we_shaft3) <= tol) or t - sync_start >= SYNC_TIMEOUT:
-                couplings.shift(data, Nt)
-                couplings.zero_residual(data, gearbox_eq)   # the shafts turned freely meanwhile
-                data.eq_active[gearbox_eq] = 1
-                engaged = True
-            else:
-                Te, clipped = synchronising_torque(we, we_sync, J_engine, SYNC_TIME, lo, hi), False
-        if engaged:
-            extra = P_drive_l[i] / we if we > 0.0 else 0.0
-            if damped:   # compliant line: damp its mode with the engine torque
-                extra -= engine_damping * (we - kinematic_engine_speed(w, alpha - leak, Nt, ratios,
-                                                                       hs))
-            if lossy and we > 0.0:   # the power Wilson's torques dissipate (the leakage's is in
-                pv = data.actuator_velocity   # Eq. 26's torque split at the actual alpha and in P_rot)
-                extra += torque_loss_power(float(data.act[probe.pressure_adr]), alpha,
-                                     float(pv[probe.pump_act]), float(pv[probe.motor_act]), hs.Vp,
-                                     hs.Vm, losses) / we
-            Te, clipped = driver.update(w_ref_l[i], w, T_ff_l[i],
-                                        engine_per_tyre_torque(alpha, Nt, ratios, hs),
-                                        extra, control_dt)
-        ctrl[probe.engine_act] = Te
-        if k < 0:
-            mujoco.mj_step(model, data, nstep)
-            continue
-        T, P = probe.torques(data, hs.Vm)
-        slip = max(abs(wl * R - v), abs(wr * R - v)) / v if v > 0.1 else math.nan
-        relief = probe.relief(data)
-        hyd_in, hyd_out = probe.hydrostat_power(data)
-        row = (t, w_hat, Nt, alpha, saturated, we / n.weo, T / n.To, Te / n.Teo, clipped, P,
-               slip, relief, engaged, hyd_in, hyd_out)
-        table[k] = row
-        if recorder is not None:
-            recorder.record(t, data, {
-                "ramp/wheel_speed_hat": w_hat, "ramp/gear_ratio": Nt, "ramp/alpha": alpha,
-                "ramp/engine_speed_hat": we / n.weo, "ramp/tire_torque_hat": T / n.To,
-                "ramp/engine_torque_hat": Te / n.Teo, "hydraulics/pressure_mpa": P / 1e6,
-                "ramp/saturated": float(saturated), "tyres/rear/slip": slip,
-                "hydraulics/relief_active": relief, "gearbox/engaged": float(engaged),
-                "driver/speed_error_hat": (w_ref_l[i] - w) / n.wo,
-            })
-        if progress is not None and t >= next_progress:
-            progress(t, total)
-            next_progress += 1.0
-        if k < K:
-            mujoco.mj_step(model, data, nstep)
+                extra = P_drive_l[i] / we if we > 0.0 else 0.0
+                if damped:   # compliant line: damp its mode with the engine torque
+                    extra -= engine_damping * (we - kinematic_engine_speed(w, alpha - leak, Nt, ratios,
+                                                                           hs))
+                if lossy and we > 0.0:   # the power Wilson's torques dissipate (the leakage's is in
+                    pv = data.actuator_velocity   # Eq. 26's torque split at the actual alpha and in P_rot)
+                    extra += torque_loss_power(float(data.act[probe.pressure_adr]), alpha,
+                                         float(pv[probe.pump_act]), float(pv[probe.motor_act]), hs.Vp,
+                                         hs.Vm, losses) / we
+                Te, clipped = driver.update(w_ref_l[i], w, T_ff_l[i],
+                                            engine_per_tyre_torque(alpha, Nt, ratios, hs),
+                                            extra, control_dt)
+            ctrl[probe.engine_act] = Te
+            if k < 0:
+                mujoco.mj_step(model, data, nstep)
+                continue
+            T, P = probe.torques(data, hs.Vm)
+            slip = max(abs(wl * R - v), abs(wr * R - v)) / v if v > 0.1 else math.nan
+            relief = probe.relief(data)
+            hyd_in, hyd_out = probe.hydrostat_power(data)
+            row = (t, w_hat, Nt, alpha, saturated, we / n.weo, T / n.To, Te / n.Teo, clipped, P,
+                   slip, relief, engaged, hyd_in, hyd_out)
+            table[k] = row
+            filled = k + 1
+            if observer is not None:
+                observer(t, data)
+            if recording:
+                qpos_rows[k] = data.qpos
+                qvel_rows[k] = data.qvel
+                if filled - sent >= chunk:
+                    send(filled)
+            if progress is not None and t >= next_progress:
+                progress(t, total)
+                next_progress += 1.0
+            if k < K:
+                mujoco.mj_step(model, data, nstep)
+    finally:   # what was computed reaches the recording, whatever stopped the run
+        send(filled)
     wall = time.perf_counter() - wall0
     if progress is not None:
         progress(total, total)

@@ -15,9 +15,12 @@ Written against rerun-sdk 0.41.0 (every call checked against its installed sourc
   ``POSE_RATE_HZ``, 33.3 Hz);
 - a blueprint: the strip chart (one panel per quantity, simulated over closed form) beside a 3D view.
 
-Scalars and poses are buffered in Python and leave in chunks with one ``send_columns`` per entity
-every ``chunk_seconds`` (25 s) of sim time, so recording costs little next to the physics (measured
-by ``python -m validation.bench``). The file sink is set up before anything is logged, and
+Two ways in: :meth:`RampRecorder.columns` takes a block of samples as arrays (the ramp hands over
+its own table every ``chunk_seconds`` of sim time, with the rows of ``data.qpos`` and ``data.qvel``
+it kept: no per-update Python in the recorder at all), and :meth:`RampRecorder.record` takes one
+sample at a time and buffers it. Either way each entity gets one ``send_columns`` per chunk (25 s
+of sim time) and the body poses come from ``mj_kinematics`` of the qpos rows at send time, so
+recording costs little next to the physics (measured by ``python -m validation.bench``). The file sink is set up before anything is logged, and
 :meth:`RampRecorder.close` (run by ``with`` on any exit, Ctrl-C included) sends the buffers, flushes
 and closes the file, so an interrupted run leaves a readable ``.rrd``.
 
@@ -53,8 +56,8 @@ DEFAULT_PATH = Path("logs/ramp.rrd")
 # each), so 25 s chunks cost the 100 s ramp 0.11 s less than 10 s ones (.notes/bench.md)
 CHUNK_SECONDS = 25.0
 # Hz, the default rate of the 3D scene's body poses: every third update of the ramp's 100 Hz
-# controllers, so no gap exceeds 30 ms (the issue asks for 30 Hz or more); each frame runs
-# mj_kinematics on the recorder's own MjData and adds one Transform3D row per moving body
+# controllers, so no gap exceeds 30 ms (the issue asks for 30 Hz or more); each frame is one
+# mj_kinematics on the recorder's own MjData at send time and one Transform3D row per moving body
 POSE_RATE_HZ = 100.0 / 3.0
 
 # The Fig. 7 strip chart, top to bottom as in the paper, plus the line pressure: (entity path, title).
@@ -99,6 +102,19 @@ def _time_column(t: NDArray[np.float64]) -> rr.TimeColumn:
     truncates, which would put e.g. 0.29 s at 289999999 ns)."""
     ns = np.round(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64)
     return rr.TimeColumn(TIMELINE, duration=ns.astype("timedelta64[ns]"))
+
+
+def due(t: NDArray[np.float64], period: float | None, next_k: int) -> tuple[NDArray[np.bool_], int]:
+    """Which of the increasing instants ``t`` (s) get a sample at one per ``period`` (s; None:
+    every instant): the first instant at or after each multiple k period, k >= ``next_k``
+    (1e-9 s of slack for float time). Returns the mask and the next k, to carry into the next
+    block; the same rule :meth:`RampRecorder.record` applies one instant at a time."""
+    t = np.asarray(t, dtype=np.float64)
+    if period is None or t.size == 0:
+        return np.ones(t.shape, dtype=bool), next_k
+    m = np.floor(t / period + 1e-9)                 # the multiple each instant is at or after
+    last = np.concatenate(([next_k - 1.0], m[:-1]))  # ... and the one of the instant before
+    return t >= (last + 1.0) * period - 1e-9, max(next_k, int(m[-1]) + 1)
 
 
 def entity_part(name: str, fallback: str) -> str:
@@ -298,10 +314,13 @@ class _Rows:
 class RampRecorder:
     """Records a run to a Rerun ``.rrd`` file and/or a live viewer; use as a context manager.
 
+    Samples come in as blocks of arrays, :meth:`columns` (what ``hcvt_mj.ramp.run_ramp`` uses: it
+    hands over a block every ``chunk_seconds`` of sim time), or one at a time,
     ``record(t, data, values)`` once per control update: it keeps the scalars at ``scalar_rate_hz``
     (None: every call) and the body poses at ``pose_rate_hz``, and does nothing else when no sample
     is due. ``values`` maps entity paths to floats, or is a zero-argument callable returning that
     mapping (only called when a sample is due). Buffers leave every ``chunk_seconds`` of sim time.
+    Both keep the same instants (:func:`due`).
 
     Parameters: ``model`` the MuJoCo model whose geometry is drawn (None: no 3D scene); ``path`` the
     .rrd file (None: no file); ``spawn`` start a viewer and stream to it too (port ``port``);
@@ -338,8 +357,9 @@ class RampRecorder:
         self._rows: dict[tuple[str, ...], tuple[list[float], list[tuple[float, ...]]]] = {}
         self._sample_t: list[float] = []
         self._frame_t: list[float] = []
-        self._frame_pos = _Rows()        # each frame's moving-body positions and quaternions
-        self._frame_quat = _Rows()
+        self._frame_qpos = _Rows()       # each frame's qpos (and mocap poses): the kinematics at send
+        self._frame_mocap = _Rows()
+        self._fixed_logged = False
         self._next_scalar_k = 0          # index of the next due sample: due when t >= k * period
         self._next_pose_k = 0
         self._flushed_until = 0.0
@@ -445,8 +465,7 @@ class RampRecorder:
         only if a sample is due at its rate; send the buffers when ``chunk_seconds`` have passed."""
         if t < self._next_event:                      # the common case: nothing due, return at once
             return
-        if self.rec is None or self._closed:
-            raise RuntimeError("RampRecorder is not open: use it as `with RampRecorder(...) as rec:`")
+        self._check_open()
         has_shafts = data is not None and len(self._shaft_names) > 0
         scalar_due = self.scalar_period is None or t >= self._next_scalar_k * self.scalar_period - 1e-9
         if scalar_due and self.scalar_period is not None:
@@ -462,12 +481,10 @@ class RampRecorder:
                 self._shaft_w.append(data.qvel)
         if data is not None and self._moving.size and t >= self._next_pose_k * self.pose_period - 1e-9:
             self._next_pose_k = 1 + math.floor(t / self.pose_period + 1e-9)
-            kin = self._kinematics(data)
-            if self.frames == 0:
-                self._log_fixed_bodies(kin)
             self._frame_t.append(t)
-            self._frame_pos.append(kin.xpos[self._moving])
-            self._frame_quat.append(kin.xquat[self._moving])
+            self._frame_qpos.append(data.qpos)
+            if self._kin is not None and self._kin.mocap_pos.size:
+                self._frame_mocap.append(np.concatenate((data.mocap_pos.ravel(), data.mocap_quat.ravel())))
             self.frames += 1
         if t - self._flushed_until >= self.chunk_seconds:
             self.flush()
@@ -479,24 +496,51 @@ class RampRecorder:
 
     def scalars(self, t: float, values: Values) -> None:
         """Record ``values`` at ``t`` now, whatever the scalar rate (one sample)."""
-        if self.rec is None or self._closed:
-            raise RuntimeError("RampRecorder is not open: use it as `with RampRecorder(...) as rec:`")
+        self._check_open()
         self._append_scalars(t, values)
 
-    def scalar_columns(self, t: NDArray[np.float64], columns: Mapping[str, NDArray[np.float64]]) -> None:
-        """Send whole columns at once: ``t`` (s) and {path: array of the same length}; the analytic
-        twins are evaluated at ``t`` too."""
+    def columns(self, t: NDArray[np.float64], values: Mapping[str, NDArray[np.float64]], *,
+                qpos: NDArray[np.float64] | None = None, qvel: NDArray[np.float64] | None = None) -> None:
+        """Record a block of samples and send it now, one ``send_columns`` per entity: ``t`` (s,
+        increasing, after anything recorded before), ``values`` {entity path: array like ``t``},
+        ``qpos`` and ``qvel`` the rows of ``data.qpos`` and ``data.qvel`` at each instant of ``t``
+        (None: no body poses, no shaft speeds). The instants kept are those :meth:`record` would
+        keep one by one at the recorder's rates (:func:`due`); mocap bodies are drawn where the
+        model puts them. Raises ValueError on a shape that does not fit ``t`` or the model."""
+        self._check_open()
+        t = np.asarray(t, dtype=np.float64)
+        if t.ndim != 1:
+            raise ValueError(f"t must be one-dimensional, got shape {t.shape}")
+        cols = {}
+        for path, v in values.items():
+            cols[path] = np.asarray(v, dtype=np.float64)
+            if cols[path].shape != t.shape:
+                raise ValueError(f"{path}: {cols[path].shape[0] if cols[path].ndim else 0} values for "
+                                 f"{t.shape[0]} times")
+        m = self.model
+        for name, rows, width in (("qpos", qpos, m.nq if m else None), ("qvel", qvel, m.nv if m else None)):
+            if rows is not None and (width is None or np.shape(rows) != (t.size, width)):
+                raise ValueError(f"{name} must have one row of {width} per instant, got shape "
+                                 f"{np.shape(rows)} for {t.size} instants")
+        keep, self._next_scalar_k = due(t, self.scalar_period, self._next_scalar_k)
+        if keep.any():
+            ts = t[keep]
+            self._paths.update(cols)
+            tc = _time_column(ts)
+            for path, v in cols.items():
+                self._send_scalar(path, tc, v[keep])
+            if qvel is not None:
+                self._send_shafts(tc, np.asarray(qvel)[keep])
+            self._send_analytic(ts, tc)
+            self.samples += ts.size
+        if qpos is not None and self._moving.size:
+            keep, self._next_pose_k = due(t, self.pose_period, self._next_pose_k)
+            self._send_poses(t[keep], np.asarray(qpos)[keep])
+            self.frames += int(keep.sum())
+
+    def _check_open(self) -> None:
         if self.rec is None or self._closed:
             raise RuntimeError("RampRecorder is not open: use it as `with RampRecorder(...) as rec:`")
-        t = np.asarray(t, dtype=np.float64)
-        for path, v in columns.items():
-            v = np.asarray(v, dtype=np.float64)
-            if v.shape != t.shape:
-                raise ValueError(f"{path}: {v.shape[0] if v.ndim else 0} values for {t.shape[0]} times")
-            self._send_scalar(path, t, v)
-        self._paths.update(columns)
-        self._send_analytic(t)
-        self.samples += t.size
 
     def _append_scalars(self, t: float, values: Values) -> None:
         keys = tuple(values)
@@ -509,59 +553,83 @@ class RampRecorder:
         self._sample_t.append(t)
         self.samples += 1
 
-    def _kinematics(self, data: mujoco.MjData) -> mujoco.MjData:
-        """Body poses at ``data.qpos`` (and its mocap poses), computed in the private MjData."""
-        assert self.model is not None and self._kin is not None
-        kin = self._kin
-        kin.qpos[:] = data.qpos
-        if self.model.nmocap:
-            kin.mocap_pos[:] = data.mocap_pos
-            kin.mocap_quat[:] = data.mocap_quat
-        mujoco.mj_kinematics(self.model, kin)
-        return kin
+    def _send_poses(self, t: NDArray[np.float64], qpos: NDArray[np.float64],
+                    mocap: NDArray[np.float64] | None = None) -> None:
+        """Each moving body's pose at each instant ``t`` (s) from ``mj_kinematics`` of the qpos rows
+        (and mocap rows: mocap_pos then mocap_quat, flattened) in the private MjData, as one
+        Transform3D column per body; the fixed bodies once, static, with the first frame."""
+        assert self.rec is not None and self.model is not None and self._kin is not None
+        if t.size == 0:
+            return
+        model, kin = self.model, self._kin
+        pos, quat = np.empty((t.size, model.nbody, 3)), np.empty((t.size, model.nbody, 4))
+        kin_qpos, xpos, xquat = kin.qpos, kin.xpos, kin.xquat   # views, fetched once
+        split = 3 * model.nmocap
+        for i in range(t.size):
+            kin_qpos[:] = qpos[i]
+            if mocap is not None:
+                kin.mocap_pos[:] = mocap[i, :split].reshape(-1, 3)
+                kin.mocap_quat[:] = mocap[i, split:].reshape(-1, 4)
+            mujoco.mj_kinematics(model, kin)
+            pos[i] = xpos                                # every body: one copy, picked out below
+            quat[i] = xquat
+            if not self._fixed_logged:
+                self._fixed_logged = True
+                for b, path in self._fixed:
+                    self.rec.log(path, rr.Transform3D(translation=kin.xpos[b], quaternion=_xyzw(kin.xquat[b])),
+                                 static=True)
+        tc = [_time_column(t)]
+        quat = _xyzw(quat)
+        for b, path in zip(self._moving.tolist(), self._moving_paths):
+            self.rec.send_columns(path, indexes=tc, strict=True,
+                                  columns=rr.Transform3D.columns(translation=pos[:, b], quaternion=quat[:, b]))
 
-    def _log_fixed_bodies(self, data: mujoco.MjData) -> None:
-        assert self.rec is not None
-        for b, path in self._fixed:
-            self.rec.log(path, rr.Transform3D(translation=data.xpos[b], quaternion=_xyzw(data.xquat[b])),
-                         static=True)
+    def _send_shafts(self, tc: rr.TimeColumn, qvel: NDArray[np.float64]) -> None:
+        """The shaft speeds (rad/s, digest sign) of the qvel rows at the instants of ``tc``."""
+        w = self._shaft_signs * qvel[:, self._shaft_dofs]
+        for i, name in enumerate(self._shaft_names):
+            self._send_scalar(f"shafts/{name}/speed", tc, w[:, i])
 
     def _send_scalar(self, path: str, t: NDArray[np.float64] | rr.TimeColumn, v: NDArray[np.float64]) -> None:
         assert self.rec is not None
         tc = t if isinstance(t, rr.TimeColumn) else _time_column(t)
         self.rec.send_columns(path, indexes=[tc], columns=rr.Scalars.columns(scalars=v), strict=True)
 
-    def _send_analytic(self, t: NDArray[np.float64]) -> None:
+    def _send_analytic(self, t: NDArray[np.float64], tc: rr.TimeColumn | None = None) -> None:
         if self.analytic is None or t.size == 0:
             return
-        tc = _time_column(t)
+        tc = _time_column(t) if tc is None else tc
         for path, v in self.analytic(t).items():
             if path not in self._paths:               # a twin only for what the simulation records
                 continue
             self._send_scalar(analytic_path(path), tc, np.broadcast_to(np.asarray(v, dtype=np.float64), t.shape))
 
     def flush(self) -> None:
-        """Send every buffered scalar and pose as one ``send_columns`` chunk per entity."""
+        """Send every buffered scalar and pose as one ``send_columns`` chunk per entity.
+
+        A sample goes into two buffers (its time, its values); a Ctrl-C between the two appends
+        leaves one a row longer, so each pair is cut to the rows both have (the interrupted
+        sample is lost, the rest of the recording is whole)."""
         assert self.rec is not None
         for keys, (t, rows) in self._rows.items():
-            if t:
-                tc, table = _time_column(np.asarray(t)), np.asarray(rows, dtype=np.float64).reshape(len(t), len(keys))
+            n = min(len(t), len(rows))
+            if n:
+                table = np.asarray(rows[:n], dtype=np.float64).reshape(n, len(keys))
+                tc = _time_column(np.asarray(t[:n]))
                 for i, path in enumerate(keys):
                     self._send_scalar(path, tc, table[:, i])
-                t.clear()
-                rows.clear()
+            t.clear()
+            rows.clear()
         self._send_analytic(np.asarray(self._sample_t))
         self._sample_t.clear()
-        if self._shaft_t:
-            tc = _time_column(np.asarray(self._shaft_t))
-            w = self._shaft_signs * self._shaft_w.take()[:, self._shaft_dofs]
-            for i, name in enumerate(self._shaft_names):
-                self._send_scalar(f"shafts/{name}/speed", tc, w[:, i])
-            self._shaft_t.clear()
-        if self._frame_t:
-            tc = [_time_column(np.asarray(self._frame_t))]
-            pos, quat = self._frame_pos.take(), _xyzw(self._frame_quat.take())
-            for i, path in enumerate(self._moving_paths):
-                self.rec.send_columns(path, indexes=tc, strict=True,
-                                      columns=rr.Transform3D.columns(translation=pos[:, i], quaternion=quat[:, i]))
-            self._frame_t.clear()
+        w = self._shaft_w.take()
+        n = min(len(self._shaft_t), len(w))
+        if n:
+            self._send_shafts(_time_column(np.asarray(self._shaft_t[:n])), w[:n])
+        self._shaft_t.clear()
+        q = self._frame_qpos.take()
+        mocap = self._frame_mocap.take() if len(self._frame_mocap) else None
+        n = min(len(self._frame_t), len(q), len(q) if mocap is None else len(mocap))
+        if n:
+            self._send_poses(np.asarray(self._frame_t[:n]), q[:n], None if mocap is None else mocap[:n])
+        self._frame_t.clear()

@@ -155,17 +155,15 @@ def test_realistic_pressure_stays_below_the_relief_setting(realistic):
 
 # --- divergence and the CLI ------------------------------------------------------------------
 
-class _Poison:
-    """A recorder stand-in that makes the state non-finite at t = 0.5 s."""
-
-    def record(self, t, data, values):
-        if abs(t - 0.5) < 1e-9:
-            data.qvel[:] = np.nan
+def _poison(t, data):
+    """An observer that makes the state non-finite at t = 0.5 s."""
+    if abs(t - 0.5) < 1e-9:
+        data.qvel[:] = np.nan
 
 
 def test_divergence_stops_the_run_with_the_sim_time():
     with pytest.raises(RampDiverged, match=r"sim time t = 0\.510 s"):
-        run_ramp("paper", DESIGN, duration=1.0, recorder=_Poison())
+        run_ramp("paper", DESIGN, duration=1.0, observer=_poison)
 
 
 def test_cli_exits_non_zero_on_divergence(monkeypatch, capsys):

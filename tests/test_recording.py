@@ -313,6 +313,65 @@ def test_bad_input_is_refused_clearly(tmp_path: Path) -> None:
         RampRecorder(model, tmp_path / "x.rrd").record(0.0, None, {"ramp/alpha": 0.0})
 
 
+def _scene_rows(n: int) -> tuple[mujoco.MjModel, dict[str, np.ndarray]]:
+    """The test scene stepped n times: the times, one scalar and the qpos, qvel rows at each step."""
+    model = mujoco.MjModel.from_xml_string(SCENE)
+    data = mujoco.MjData(model)
+    data.qvel[:6] = [2.0, 0.0, 0.0, 0.0, 0.0, 0.1]
+    data.qvel[6], data.qvel[7] = 150.0, -20.0
+    rows: dict[str, list] = defaultdict(list)
+    for k in range(n):
+        rows["t"].append(k * model.opt.timestep)
+        rows["alpha"].append(math.sin(0.01 * k))
+        rows["qpos"].append(data.qpos.copy())
+        rows["qvel"].append(data.qvel.copy())
+        mujoco.mj_step(model, data)
+    return model, {key: np.asarray(v) for key, v in rows.items()}
+
+
+def test_columns_keeps_the_instants_and_values_that_record_keeps(tmp_path: Path) -> None:
+    """The two ways in give the same file content: one sample at a time through record(), or blocks
+    of arrays through columns() (what run_ramp uses), blocks cut off the sampling grid."""
+    model, rows = _scene_rows(2501)             # 5 s of 2 ms steps: 200 Hz scalars, 50 Hz poses
+    kw = dict(analytic=analytic_ramp(ranger(), ranger().ratios("idealised")), scalar_rate_hz=SCALAR_HZ,
+              pose_rate_hz=POSE_HZ, shaft_signs=SIGNS, chunk_seconds=CHUNK)
+    one, blocks = tmp_path / "one.rrd", tmp_path / "blocks.rrd"
+    data = mujoco.MjData(model)
+    with RampRecorder(model, one, **kw) as rec:
+        for k, t in enumerate(rows["t"]):
+            data.qpos[:], data.qvel[:] = rows["qpos"][k], rows["qvel"][k]
+            rec.record(float(t), data, {"ramp/alpha": float(rows["alpha"][k])})
+    with RampRecorder(model, blocks, **kw) as rec:
+        for a, b in ((0, 1), (1, 738), (738, 739), (739, 2501)):
+            rec.columns(rows["t"][a:b], {"ramp/alpha": rows["alpha"][a:b]}, qpos=rows["qpos"][a:b],
+                        qvel=rows["qvel"][a:b])
+        assert rec.samples == round(5.0 * SCALAR_HZ) + 1 and rec.frames == round(5.0 * POSE_HZ) + 1
+    s1, s2 = _scalars(one), _scalars(blocks)
+    assert set(s1) == set(s2) and {"ramp/alpha", "analytic/ramp/alpha", "shafts/engine/speed"} <= set(s1)
+    for path in s1:                             # the same float64 arithmetic on the same numbers
+        np.testing.assert_array_equal(s2[path][0], s1[path][0], err_msg=path)
+        np.testing.assert_array_equal(s2[path][1], s1[path][1], err_msg=path)
+    p1, p2 = _transforms(one), _transforms(blocks)
+    assert set(p1) == set(p2) == {"world/chassis", "world/engine", "world/left_half_shaft"}
+    for path in p1:
+        for x1, x2 in zip(p1[path], p2[path]):
+            np.testing.assert_array_equal(x2, x1, err_msg=path)
+
+
+def test_columns_refuses_arrays_that_do_not_fit(tmp_path: Path) -> None:
+    model = mujoco.MjModel.from_xml_string(SCENE)
+    t = np.arange(4) * 0.01
+    with RampRecorder(model, tmp_path / "x.rrd") as rec:
+        with pytest.raises(ValueError, match="ramp/alpha: 3 values for 4 times"):
+            rec.columns(t, {"ramp/alpha": np.zeros(3)})
+        with pytest.raises(ValueError, match=f"qpos must have one row of {model.nq} per instant"):
+            rec.columns(t, {}, qpos=np.zeros((4, model.nq + 1)))
+        with pytest.raises(ValueError, match=f"qvel must have one row of {model.nv} per instant"):
+            rec.columns(t, {}, qvel=np.zeros((3, model.nv)))
+    with pytest.raises(RuntimeError, match="not open"):
+        rec.columns(t, {"ramp/alpha": np.zeros(4)})
+
+
 # --- a short real ramp (hcvt_mj.ramp.run_ramp on the car of issue 5) ---------------------------
 
 RAMP_SECONDS = 2.5     # s of the ramp: three 1 s chunks, long enough for 250 control updates
@@ -376,3 +435,24 @@ def test_ramp_shaft_speeds_give_back_the_wheel_speed(ramp_run) -> None:  # noqa:
     left, right = scalars["shafts/left_half_shaft/speed"][1], scalars["shafts/right_half_shaft/speed"][1]
     # run_ramp's w_hat is the mean half-shaft speed over wo, from the same qvel: equal to rounding
     np.testing.assert_allclose(0.5 * (left + right) / ranger().nominal.wo, r.w_hat, rtol=1e-12)
+
+
+def test_a_ramp_stopped_by_an_error_hands_its_last_samples_to_the_recording(tmp_path: Path) -> None:
+    from hcvt_mj.ramp import build_ramp_model, run_ramp
+
+    def stop(t: float, data: mujoco.MjData) -> None:
+        if t >= 1.23 - 1e-9:
+            raise RuntimeError("stopped on purpose")
+
+    design = ranger()
+    model = build_ramp_model("paper", design)
+    rrd = tmp_path / "stopped.rrd"
+    with pytest.raises(RuntimeError, match="on purpose"):
+        with RampRecorder(model, rrd, chunk_seconds=1.0) as rec:
+            run_ramp("paper", design, model=model, duration=RAMP_SECONDS, recorder=rec, observer=stop)
+    t, _ = _scalars(rrd)["ramp/alpha"]
+    # the first 1 s chunk went out during the run, the 0.23 s after it when the error stopped it:
+    # every control update from 0 to 1.23 s (times in whole ns: 0.5 ns)
+    np.testing.assert_allclose(t, np.arange(124) * 0.01, rtol=0, atol=0.5e-9)
+    t_pose, _, _ = _transforms(rrd)["world/engine"]
+    assert t_pose[-1] == pytest.approx(1.23, abs=1e-9)      # a frame every third update: 1.23 is one

@@ -55,7 +55,7 @@ def _get_state(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
 
 
 class _Trajectory:
-    """A stand-in recorder that keeps, at every control update, the state (qpos, qvel, act, ctrl,
+    """An observer of the ramp (``run_ramp(observer=trajectory.record)``) that keeps, at every control update, the state (qpos, qvel, act, ctrl,
     warm start, plugin state, ...) and the equality data that the controllers re-anchor as they
     shift and stroke the swash plate; :func:`bare_step_cost` replays the steps from them."""
 
@@ -64,10 +64,9 @@ class _Trajectory:
         self.states: list[np.ndarray] = []
         self.eq_data: list[np.ndarray] = []
 
-    def record(self, t: float, data: mujoco.MjData | None = None, values: object = None) -> None:
-        if data is not None:
-            self.states.append(_get_state(self.model, data))
-            self.eq_data.append(self.model.eq_data.copy())
+    def record(self, t: float, data: mujoco.MjData) -> None:
+        self.states.append(_get_state(self.model, data))
+        self.eq_data.append(self.model.eq_data.copy())
 
 
 def bare_step_cost(model: mujoco.MjModel, trajectory: _Trajectory, nstep: int) -> float:
@@ -120,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
     # (a) a ramp run that keeps every control update's state; its steps are replayed bare below
     model = fresh_model()
     trajectory = _Trajectory(model)
-    run_ramp(args.config, design, model=model, duration=args.duration, recorder=trajectory)
+    run_ramp(args.config, design, model=model, duration=args.duration, observer=trajectory.record)
 
     nstep = round(CONTROL_DT / trajectory.model.opt.timestep)
     costs_a: list[float] = []

@@ -72,7 +72,7 @@ def _apply(model: mujoco.MjModel, variant: str, base: dict) -> None:
 
 
 def _trajectory(config: str, dt: float | None, duration: float):
-    """(model, recorded states) of a ramp run: the bench's stand-in recorder keeps every update's."""
+    """(model, recorded states) of a ramp run: the bench's observer keeps every update's."""
     from hcvt_mj.params import ranger
     from hcvt_mj.ramp import build_ramp_model, run_ramp
     from validation.bench import _Trajectory
@@ -82,14 +82,13 @@ def _trajectory(config: str, dt: float | None, duration: float):
     stats: list[tuple[int, int, int, np.ndarray]] = []
 
     class Keep(_Trajectory):
-        def record(self, t, data=None, values=None):
-            super().record(t, data, values)
-            if data is not None:
-                types = np.bincount(data.efc_type[:data.nefc], minlength=len(mujoco.mjtConstraint.__members__))
-                stats.append((int(data.solver_niter[0]), int(data.nefc), int(data.ncon), types))
+        def record(self, t, data):
+            super().record(t, data)
+            types = np.bincount(data.efc_type[:data.nefc], minlength=len(mujoco.mjtConstraint.__members__))
+            stats.append((int(data.solver_niter[0]), int(data.nefc), int(data.ncon), types))
 
     trajectory = Keep(model)
-    run_ramp(config, design, model=model, duration=duration, recorder=trajectory)
+    run_ramp(config, design, model=model, duration=duration, observer=trajectory.record)
     return model, trajectory, stats
 
 
@@ -114,11 +113,11 @@ def dt_check() -> None:
         vel: list[float] = []
 
         class Couplings:
-            def record(self, t, data=None, values=None):
+            def record(self, t, data):
                 eq = data.efc_type[:data.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
                 vel.append(float(np.abs(data.efc_vel[:data.nefc][eq]).max()))
 
-        r = run_ramp("paper", design, model=model, recorder=Couplings())
+        r = run_ramp("paper", design, model=model, observer=Couplings().record)
         d = differences(r, 0.5)
         v = np.array(vel)
         keep = r.settled(0.5) & (r.t > 0.5)
