@@ -52,9 +52,9 @@ CONFIGS: tuple[Config, ...] = ("paper", "realistic")
 CONTROL_DT = 0.01          # s: controllers at 100 Hz (the recording wants >= 100 Hz scalars)
 # s, default timestep per config. paper: 2.5 ms (4 steps per control update), the ramp's
 # cross-check figures (we_hat, T_hat, Te_hat, alpha, saturation, tyre slip, held engine speed)
-# equal those at 1 ms to 3 digits (``python -m validation.step_profile --dt-check``) at 40 % of
-# the steps; at 10/3 ms the couplings' settled velocity residual reaches 1e-4 rad/s, at 5 ms the
-# held engine speed leaves 5e-3 (.notes/bench3.md); realistic: the drivetrain's 1 ms, which its
+# equal those at 1 ms to 3 digits at 40 % of the steps; at 10/3 ms the couplings' settled
+# velocity residual reaches 1e-4 rad/s, at 5 ms the held engine speed leaves 5e-3 (all from
+# ``python -m validation.step_profile --dt-check``); realistic: the drivetrain's 1 ms, which its
 # compressible line was tuned for (the line has a stability limit: hydrostat.stable_timestep).
 TIMESTEPS: Mapping[Config, float] = MappingProxyType({"paper": 2.5e-3, "realistic": 1e-3})
 SETTLE_AFTER_SHIFT = 0.5   # s left out of the cross-check after each shift (issue 5)
@@ -178,12 +178,14 @@ def control_steps(timestep: float, control_dt: float = CONTROL_DT) -> int:
 
 
 def build_ramp_model(config: Config, design: Design, dt: float | None = None,
-                     engine: EngineData | None = None) -> mujoco.MjModel:
+                     engine: EngineData | None = None,
+                     edit: Callable[[mujoco.MjSpec], None] | None = None) -> mujoco.MjModel:
     """The car of issue 5 on its road (``vehicle_model.scene_spec``) for ``config``, compiled.
 
     ``dt`` (s) is the timestep (default :data:`TIMESTEPS` of the config); the drivetrain's
     couplings get the softness that is dead-beat at it (``drivetrain.set_timestep``). The
     engine-torque actuator is force-limited to the engine's torque range (:mod:`hcvt_mj.engine`).
+    ``edit(spec)``, if given, changes the spec last, before it compiles (for model variants).
     """
     from hcvt_mj.drivetrain import set_timestep
     from hcvt_mj.vehicle_model import scene_spec
@@ -201,32 +203,36 @@ def build_ramp_model(config: Config, design: Design, dt: float | None = None,
     act.forcerange = [lo, hi]
     act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
     act.ctrlrange = [lo, hi]     # the engine's own range, motoring (negative) torque included
+    if edit is not None:
+        edit(spec)
     return spec.compile()
 
 
 class _EqualityTorque:
-    """Torque (N m, digest convention) that one equality applies to one joint, read fast.
+    """Torque (N m, digest convention) that one equality applies to some of its joints, summed
+    with weights, read fast.
 
-    sign * J[row, dof] * efc_force[row] for the equality's single constraint row; the row and the
-    address of J[row, dof] (dense or sparse layout) are cached and re-located whenever the row
-    no longer belongs to the equality (the set of active constraints changed). Where J[row, dof]
-    cannot change (``dof`` is the first joint of a joint equality: 1; a one-tendon equality over a
-    fixed tendon: its coefficient) its value is cached too, which halves the cost of a read.
+    sum over ``joints`` {joint: weight * sign} of weight * sign * J[row, dof] * efc_force[row] for
+    the equality's single constraint row; the row and the addresses of J[row, dof] (dense or
+    sparse layout) are cached and re-located whenever the row no longer belongs to the equality
+    (the set of active constraints changed). Where no J[row, dof] can change (each ``dof`` is the
+    first joint of a joint equality: 1; a one-tendon equality over a fixed tendon: its
+    coefficient) the whole factor is cached, so a read is one check and one product.
     """
 
-    def __init__(self, model: mujoco.MjModel, eq: str, joint: str, sign: float) -> None:
+    def __init__(self, model: mujoco.MjModel, eq: str, joints: Mapping[str, float]) -> None:
         self.model = model
         self.name = eq
         self.eq = object_id(model, mujoco.mjtObj.mjOBJ_EQUALITY, eq)
-        self.dof = joint_dof(model, joint)
-        self.sign = sign
+        self.dofs = [joint_dof(model, j) for j in joints]
+        self.weights = [float(w) for w in joints.values()]
         self.sparse = bool(mujoco.mj_isSparse(model))
         self.row = -1
-        self.adr = -1
-        self.J = 0.0
+        self.adrs: list[int] = []
+        self.gain = 0.0
         m, i = model, self.eq
         if m.eq_type[i] == mujoco.mjtEq.mjEQ_JOINT:
-            self.J_fixed = self.dof == int(m.jnt_dofadr[m.eq_obj1id[i]])
+            self.J_fixed = all(dof == int(m.jnt_dofadr[m.eq_obj1id[i]]) for dof in self.dofs)
         elif m.eq_type[i] == mujoco.mjtEq.mjEQ_TENDON and m.eq_obj2id[i] < 0:
             t = int(m.eq_obj1id[i])
             wraps = m.wrap_type[m.tendon_adr[t]:m.tendon_adr[t] + m.tendon_num[t]]
@@ -240,27 +246,30 @@ class _EqualityTorque:
         if rows.size != 1:
             raise ValueError(f"equality {self.name!r} has {rows.size} active rows, expected 1")
         r = int(rows[0])
-        if self.sparse:
-            a, nnz = int(data.efc_J_rowadr[r]), int(data.efc_J_rownnz[r])
-            hit = np.flatnonzero(data.efc_J_colind[a:a + nnz] == self.dof)
-            adr = a + int(hit[0]) if hit.size else -1
-        else:
-            adr = r * self.model.nv + self.dof
-        self.row, self.adr = r, adr
-        self.J = float(data.efc_J[adr]) if adr >= 0 else 0.0
+        self.adrs = []
+        for dof in self.dofs:
+            if self.sparse:
+                a, nnz = int(data.efc_J_rowadr[r]), int(data.efc_J_rownnz[r])
+                hit = np.flatnonzero(data.efc_J_colind[a:a + nnz] == dof)
+                self.adrs.append(a + int(hit[0]) if hit.size else -1)
+            else:
+                self.adrs.append(r * self.model.nv + dof)
+        self.row = r
+        self.gain = self._factor(data)
+
+    def _factor(self, data: mujoco.MjData) -> float:
+        J = data.efc_J
+        return sum(w * J.item(adr) for w, adr in zip(self.weights, self.adrs) if adr >= 0)
 
     def read(self, data: mujoco.MjData, efc_id: NDArray[np.int32], efc_type: NDArray[np.int32],
              efc_force: Array) -> float:
         """The torque, from the efc arrays of ``data`` (passed in so that several probes share
         one lookup of each array)."""
         r = self.row
-        if r < 0 or r >= efc_id.size or efc_id[r] != self.eq or efc_type[r] != _EQUALITY:
+        if r < 0 or r >= efc_id.size or efc_id.item(r) != self.eq or efc_type.item(r) != _EQUALITY:
             self._locate(data)
             r = self.row
-        if self.adr < 0:
-            return 0.0
-        J = self.J if self.J_fixed else float(data.efc_J[self.adr])
-        return self.sign * J * float(efc_force[r])
+        return (self.gain if self.J_fixed else self._factor(data)) * efc_force.item(r)
 
 
 class _Probe:
@@ -270,14 +279,13 @@ class _Probe:
         from hcvt_mj.drivetrain import DIGEST_SIGN
 
         self.engine_act = object_id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "engine_torque")
-        # Eq. 25: the torque the differential passes to each half shaft
-        self.left = _EqualityTorque(model, "differential", "left_half_shaft",
-                                    DIGEST_SIGN["left_half_shaft"])
-        self.right = _EqualityTorque(model, "differential", "right_half_shaft",
-                                     DIGEST_SIGN["right_half_shaft"])
+        # Eq. 25: the mean of the torques the differential passes to the two half shafts
+        self.wheels = _EqualityTorque(model, "differential", {
+            "left_half_shaft": 0.5 * DIGEST_SIGN["left_half_shaft"],
+            "right_half_shaft": 0.5 * DIGEST_SIGN["right_half_shaft"]})
         self.rigid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, "hydraulic") >= 0
         # Eq. 8: the rigid line's torque on the motor shaft is Th = Vm P
-        self.motor = (_EqualityTorque(model, "hydraulic", "motor_shaft", DIGEST_SIGN["motor_shaft"])
+        self.motor = (_EqualityTorque(model, "hydraulic", {"motor_shaft": DIGEST_SIGN["motor_shaft"]})
                       if self.rigid else None)
         self.pressure_adr = self.pump_act = self.motor_act = self.relief_adr = -1
         if not self.rigid:
@@ -313,7 +321,7 @@ class _Probe:
         and the line pressure (Pa, digest convention): the plugin's state, or for the rigid
         coupling P = Th / Vm with Th the torque it applies to the motor shaft (Eq. 8)."""
         arrays = (data.efc_id, data.efc_type, data.efc_force)     # sized nefc
-        T = 0.5 * (self.left.read(data, *arrays) + self.right.read(data, *arrays))
+        T = self.wheels.read(data, *arrays)
         if self.motor is not None:
             return T, self.motor.read(data, *arrays) / Vm
         return T, float(data.act[self.pressure_adr])
@@ -375,7 +383,7 @@ class RotatingInertia:
 
         ratios, hs, m = design.ratios(RATIO_KIND), design.hydrostat, design.vehicle.mass
         k = ratios.K * hs.Vp / hs.Vm
-        data = mujoco.MjData(model)
+        data, work = mujoco.MjData(model), mujoco.MjData(model)
         mujoco.mj_forward(model, data)
         coefs = []
         for Nt in design.gear_ratios:
@@ -385,7 +393,7 @@ class RotatingInertia:
                 set_alpha(model, data, alpha)
                 D = 1.0 - k * alpha
                 rows.append([1.0, 1.0 / D, 1.0 / D**2])
-                rhs.append(effective_mass(model, data) - m)
+                rhs.append(effective_mass(model, data, work) - m)
             coefs.append(tuple(float(c) for c in np.linalg.solve(np.array(rows), np.array(rhs))))
         R = design.vehicle.tire_radius
         J = sum(_diagonal_inertia(model, data, joint_dof(model, j))

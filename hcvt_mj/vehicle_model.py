@@ -157,8 +157,9 @@ def add_tyre_contacts(spec: mujoco.MjSpec) -> None:
     """Add the tyre-road contacts to ``spec`` (the car and its road) as explicit ``<pair>``s with
     the parameters the tyre class would give a contact with any floor (the tyre's priority 1 makes
     its friction, solref and solimp the contact's): the same contacts as the contype/conaffinity
-    filter finds, with MuJoCo's broad phase left nothing to search, ~3 % of the bare step
-    (callgrind, .notes/bench3.md). The car's tyres keep contype 1, so on any other floor of
+    filter finds, with MuJoCo's broad phase left nothing to search: 3.5 % fewer instructions per
+    step (``python -m validation.step_profile``, variant "contype filter", under callgrind as its
+    docstring says). The car's tyres keep contype 1, so on any other floor of
     default conaffinity 1 they still touch it without pairs."""
     slide, spin, roll = TYRE_GEOM_FRICTION
     for name, tyre in tyre_pairs():
@@ -526,12 +527,13 @@ def _coupling_rows(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[list[np.
     return rows, rhs
 
 
-def effective_mass(model: mujoco.MjModel, data: mujoco.MjData) -> float:
+def effective_mass(model: mujoco.MjModel, data: mujoco.MjData, work: mujoco.MjData | None = None) -> float:
     """m_eff (kg): twice the kinetic energy per v^2 of the state :func:`set_rolling` builds from
     ``data``'s positions, controls and active equalities, with every joint it leaves free (the
     engine in neutral) at rest: the car's mass plus the reflected inertia of every wheel and
-    shaft that turns with the road speed, sum J_j (w_j / v)^2. ``data`` is not changed."""
-    work = mujoco.MjData(model)
+    shaft that turns with the road speed, sum J_j (w_j / v)^2. ``data`` is not changed; ``work``
+    (an MjData of ``model``, overwritten) saves allocating one per call (~1 ms)."""
+    work = mujoco.MjData(model) if work is None else work
     mujoco.mj_copyData(work, model, data)
     work.qvel[:] = 0.0
     set_rolling(model, work, 1.0)

@@ -11,9 +11,12 @@ In one run, on the vehicle model of ``hcvt_mj.ramp.build_ramp_model`` (the car o
 
 It prints (b)/(N a) (the Python around the physics), (c)/(b) (the recorder), the real-time factor
 of (c), the peak memory of the process (``ru_maxrss``) and the size of the .rrd, each with its goal
-and pass/fail. Rounds of (a), (b), (c) repeat ``--repeats`` times and the best of each counts (the
-machine is shared, so the minimum is the figure least disturbed by other load); (a) is replayed
-in each round too.
+and pass/fail. A round measures (a), (b), (c) and (a) again, in that order, so that each ratio
+comes from figures taken seconds apart: (b)/(N a) with the mean of the two (a) around (b), (c)/(b)
+from the two runs in a row. The host's speed drifts by up to 2 x over minutes on this shared
+machine (the bare step took 16-39 us in one afternoon), so figures of different rounds do not
+mix: each figure is the median over ``--repeats`` rounds of its per-round value, printed with
+its range.
 
 The timestep is the config's default (``hcvt_mj.ramp.TIMESTEPS``: 2.5 ms for ``paper``, 1 ms for
 ``realistic``) unless ``--dt`` is given; it is printed with the figures. Beside the wall times it
@@ -98,8 +101,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--dt", type=float, default=None,
                    help="timestep in s (default: the config's, hcvt_mj.ramp.TIMESTEPS)")
     p.add_argument("--duration", type=float, default=None, help="sim seconds of the ramp (default: all, 10 tau)")
-    p.add_argument("--repeats", type=int, default=3,
-                   help="rounds of (a), (b), (c), interleaved; the best of each counts (default 3)")
+    p.add_argument("--repeats", type=int, default=5,
+                   help="rounds of (a), (b), (c), (a); the median of each per-round figure counts (default 5)")
     p.add_argument("--out", type=Path, default=Path("logs/bench.rrd"), help="the recording of (c)")
     p.add_argument("--json", type=Path, default=None, help="also write the figures to this JSON file")
     args = p.parse_args(argv)
@@ -122,21 +125,16 @@ def main(argv: list[str] | None = None) -> int:
     run_ramp(args.config, design, model=model, duration=args.duration, observer=trajectory.record)
 
     nstep = round(CONTROL_DT / trajectory.model.opt.timestep)
-    costs_a: list[float] = []
-    walls_b: list[float] = []
-    walls_c: list[float] = []
-    cpus_b: list[float] = []
-    cpus_c: list[float] = []
+    rounds: list[dict[str, float]] = []
     result = None
     samples = frames = 0
     for _ in range(args.repeats):
-        costs_a.append(bare_step_cost(trajectory.model, trajectory, nstep))
+        a1 = bare_step_cost(trajectory.model, trajectory, nstep)
 
         model = fresh_model()
         t0, cpu0 = time.perf_counter(), time.thread_time()
         result = run_ramp(args.config, design, model=model, duration=args.duration)
-        walls_b.append(time.perf_counter() - t0)
-        cpus_b.append(time.thread_time() - cpu0)
+        b, cpu_b = time.perf_counter() - t0, time.thread_time() - cpu0
 
         model = fresh_model()
         t0, cpu0 = time.perf_counter(), time.thread_time()
@@ -144,14 +142,26 @@ def main(argv: list[str] | None = None) -> int:
                                 recording_name=f"bench [{args.config}]")
         with recorder:
             run_ramp(args.config, design, model=model, duration=args.duration, recorder=recorder)
-        walls_c.append(time.perf_counter() - t0)
-        cpus_c.append(time.thread_time() - cpu0)
+        c, cpu_c = time.perf_counter() - t0, time.thread_time() - cpu0
         samples, frames = recorder.samples, recorder.frames
+
+        a2 = bare_step_cost(trajectory.model, trajectory, nstep)
+        a = 0.5 * (a1 + a2)
+        sim = result.steps * model.opt.timestep   # every step the run took: the ramp and its pre-roll
+        rounds.append({"a": a, "a_us": a * 1e6, "b": b, "c": c, "cpu_b": cpu_b, "cpu_c": cpu_c,
+                       "python_overhead": b / (result.steps * a), "recording_overhead": c / b,
+                       "real_time_factor": sim / c})
     assert result is not None
     steps = result.steps
 
-    a, b, c = min(costs_a), min(walls_b), min(walls_c)
-    # simulated seconds: every step the run took (the ramp and its pre-roll before t = 0)
+    def med(key: str) -> float:
+        return float(np.median([r[key] for r in rounds]))
+
+    def spread(key: str, fmt: str) -> str:
+        vals = [r[key] for r in rounds]
+        return f"({format(min(vals), fmt)}-{format(max(vals), fmt)})"
+
+    a, b, c = med("a"), med("b"), med("c")
     sim = steps * model.opt.timestep
     ramp_seconds = float(result.t[-1] - result.t[0])
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0    # Linux: kB
@@ -159,27 +169,27 @@ def main(argv: list[str] | None = None) -> int:
         "config": args.config, "sim_seconds": sim, "ramp_seconds": ramp_seconds, "steps": steps,
         "timestep": model.opt.timestep,
         "control_dt": result.control_dt, "repeats": args.repeats,
-        "bare_step_us": a * 1e6, "bare_step_all_us": [x * 1e6 for x in costs_a],
-        "ramp_wall_s": b, "ramp_recorded_wall_s": c,
-        "ramp_wall_all_s": walls_b, "ramp_recorded_wall_all_s": walls_c,
-        "ramp_cpu_s": min(cpus_b), "ramp_recorded_cpu_s": min(cpus_c),
-        "python_overhead": b / (steps * a), "recording_overhead": c / b, "real_time_factor": sim / c,
+        "bare_step_us": a * 1e6, "ramp_wall_s": b, "ramp_recorded_wall_s": c,
+        "ramp_cpu_s": med("cpu_b"), "ramp_recorded_cpu_s": med("cpu_c"),
+        "python_overhead": med("python_overhead"), "recording_overhead": med("recording_overhead"),
+        "real_time_factor": med("real_time_factor"), "rounds": rounds,
         "peak_memory_mb": peak_mb, "rrd_bytes": os.path.getsize(args.out), "rrd": str(args.out),
         "scalar_instants": samples, "pose_frames": frames, "timestep_from": "--dt" if args.dt is not None else "default",
     }
     print(f"ramp [{args.config}]: {ramp_seconds:.1f} s of ramp, {sim:.1f} s simulated, N = {steps} steps "
           f"of {model.opt.timestep * 1e3:g} ms ({'--dt' if args.dt is not None else 'the config default, hcvt_mj.ramp.TIMESTEPS'}), "
-          f"controls every {result.control_dt * 1e3:g} ms; best of {args.repeats}")
-    print(f"  (a) bare mj_step (replayed)       {a * 1e6:9.2f} us   (N a = {steps * a:.3f} s)")
-    print(f"  (b) ramp, no recording            {b:9.3f} s    (main-thread CPU {min(cpus_b):.3f} s)")
-    print(f"  (c) ramp, recording               {c:9.3f} s    (main-thread CPU {min(cpus_c):.3f} s); "
-          f"{samples} scalar instants, {frames} pose frames")
+          f"controls every {result.control_dt * 1e3:g} ms; median of {args.repeats} rounds (range)")
+    print(f"  (a) bare mj_step (replayed)       {a * 1e6:9.2f} us   {spread('a_us', '.2f')} (N a = {steps * a:.3f} s)")
+    print(f"  (b) ramp, no recording            {b:9.3f} s    {spread('b', '.3f')} (main-thread CPU "
+          f"{med('cpu_b'):.3f} s)")
+    print(f"  (c) ramp, recording               {c:9.3f} s    {spread('c', '.3f')} (main-thread CPU "
+          f"{med('cpu_c'):.3f} s); {samples} scalar instants, {frames} pose frames")
     print(f"  (b)/(N a)  Python around physics  {figures['python_overhead']:9.3f}      "
-          f"{judge('python_overhead', figures['python_overhead'])}")
+          f"{judge('python_overhead', figures['python_overhead'])} {spread('python_overhead', '.3f')}")
     print(f"  (c)/(b)    recording              {figures['recording_overhead']:9.3f}      "
-          f"{judge('recording_overhead', figures['recording_overhead'])}")
+          f"{judge('recording_overhead', figures['recording_overhead'])} {spread('recording_overhead', '.3f')}")
     print(f"  real-time factor of (c) (N dt/c)  {figures['real_time_factor']:9.1f}      "
-          f"{judge('real_time_factor', figures['real_time_factor'])}")
+          f"{judge('real_time_factor', figures['real_time_factor'])} {spread('real_time_factor', '.1f')}")
     print(f"  peak memory (ru_maxrss)           {peak_mb:9.1f} MB   {judge('peak_memory_mb', peak_mb)}")
     print(f"  .rrd size                         {figures['rrd_bytes'] / 1e6:9.2f} MB   ({args.out})")
     if args.json is not None:

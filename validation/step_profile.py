@@ -6,17 +6,19 @@ The measurements behind the choices of ``validation.bench`` (see .notes/bench.md
 1. the constraint problem along the ramp: rows (``nefc``) by type, contacts, Newton iterations per
    step (``data.solver_niter``), sampled at every control update of a 20 s ramp;
 2. MuJoCo's own per-stage timers (``data.timer``) over the replayed steps;
-3. the bare step cost of option variants (islands on/off, sparse Jacobian, pyramidal cone) and of
-   the former cylinder tyres (two contacts per tyre instead of one),
+3. the bare step cost of option variants (islands on/off, sparse Jacobian, pyramidal cone), of
+   the former cylinder tyres (two contacts per tyre instead of one) and of the former tyre-road
+   contacts found by the contype/conaffinity filter (instead of the explicit pairs),
    replayed interleaved from the same recorded states, best of ``--rounds`` (wall clock: on a shared
    machine only the ratios measured in one run mean something);
-4. the paper ramp at 1, 2 and 2.5 ms (the default) (``--dt-check``): the issue-5 cross-check figures and the
-   couplings' velocity error (largest ``|J qvel|`` of the equality rows), overall and leaving out
-   0.5 s after each shift.
+4. the paper ramp at 1, 2, 2.5 (the default), 10/3 and 5 ms (``--dt-check``): the issue-5
+   cross-check figures and the couplings' velocity error (largest ``|J qvel|`` of the equality
+   rows), overall and leaving out 0.5 s after each shift.
 
 For a count of instructions that other load cannot disturb, run one variant's replay under callgrind:
 ``valgrind --tool=callgrind --toggle-collect=mj_step python -m validation.step_profile --replay VARIANT``
-(VARIANT: "as built", "islands on", "sparse Jacobian", "pyramidal cone", "cylinder tyres"; add
+(VARIANT: "as built", "islands on", "sparse Jacobian", "pyramidal cone", "cylinder tyres",
+"contype filter"; add
 ``--duration 2`` to keep it short); ``callgrind_annotate`` then gives the instructions spent in
 mj_step. The count includes the steps of the ramp run that records the states (the same for every
 variant), so the difference between two variants is that of the 1000 replayed steps.
@@ -39,6 +41,7 @@ VARIANTS = {   # name: (option field, value); applied to the compiled model's op
     "sparse Jacobian": {"jacobian": int(mujoco.mjtJacobian.mjJAC_SPARSE)},
     "pyramidal cone": {"cone": int(mujoco.mjtCone.mjCONE_PYRAMIDAL)},
     "cylinder tyres": {},   # geometry, not an option: see _tyre_geometry
+    "contype filter": {},   # a model of its own: see _contype_filter_model
 }
 _GEOM_FIELDS = ("geom_type", "geom_size", "geom_quat", "geom_rbound", "geom_aabb")
 
@@ -58,6 +61,21 @@ def _tyre_geometry(model: mujoco.MjModel, cylinder: bool, base: dict) -> None:
         model.geom_quat[tyres] = model.geom_quat[visual]      # axis along the axle
         model.geom_rbound[tyres] = np.hypot(model.geom_size[tyres, 0], model.geom_size[tyres, 1])
         model.geom_aabb[tyres] = model.geom_aabb[visual]
+
+
+def _contype_filter_model(config: str, dt: float | None) -> mujoco.MjModel:
+    """The ramp's car with the tyre-road contacts left to the contype/conaffinity filter (road
+    conaffinity 1, no pairs): the same contacts, found by MuJoCo's broad phase."""
+    from hcvt_mj.params import ranger
+    from hcvt_mj.ramp import build_ramp_model
+    from hcvt_mj.vehicle_model import FLOOR, tyre_pairs
+
+    def filtered(spec: mujoco.MjSpec) -> None:
+        for name, _ in tyre_pairs():
+            spec.delete(spec.pair(name))
+        spec.geom(FLOOR).conaffinity = 1
+
+    return build_ramp_model(config, ranger(), dt, edit=filtered)
 
 
 def _apply(model: mujoco.MjModel, variant: str, base: dict) -> None:
@@ -98,17 +116,17 @@ def _replay(model: mujoco.MjModel, trajectory, nstep: int) -> float:
 
 
 def dt_check() -> None:
-    """Section 4: the paper ramp at 1, 2 and 2.5 ms."""
+    """Section 4: the paper ramp at 1, 2, 2.5, 10/3 and 5 ms."""
     from hcvt_mj.params import ranger
     from hcvt_mj.ramp import build_ramp_model, run_ramp
     from validation.ramp import ISSUE_LIMIT, differences
 
     design = ranger()
-    print("\n4. paper ramp at 1, 2 and 2.5 ms: issue-5 cross-check (0.5 s after shifts left out) and "
+    print("\n4. paper ramp at 1, 2, 2.5, 10/3 and 5 ms: issue-5 cross-check (0.5 s after shifts left out) and "
           "coupling velocity error")
     keys = ("we_hat", "T_hat", "Te_hat", "alpha (absolute)", "saturation intervals (t_hat)",
             "largest tyre slip")
-    for dt in (1e-3, 2e-3, 2.5e-3):
+    for dt in (1e-3, 2e-3, 2.5e-3, 1.0 / 300.0, 5e-3):
         model = build_ramp_model("paper", design, dt)
         vel: list[float] = []
 
@@ -150,7 +168,8 @@ def main(argv: list[str] | None = None) -> int:
         trajectory.states = trajectory.states[::keep][:1000 // nstep + 1]
         trajectory.eq_data = trajectory.eq_data[::keep][:1000 // nstep + 1]
         _apply(model, args.replay, base)
-        print(f"{args.replay}: {_replay(model, trajectory, nstep) * 1e6:.2f} us per step over "
+        replayed = _contype_filter_model("paper", args.dt) if args.replay == "contype filter" else model
+        print(f"{args.replay}: {_replay(replayed, trajectory, nstep) * 1e6:.2f} us per step over "
               f"{(len(trajectory.states) - 1) * nstep} steps")
         return 0
 
@@ -181,10 +200,11 @@ def main(argv: list[str] | None = None) -> int:
                   f"{t.duration / step.number * 1e6:7.2f}")
 
     best = {v: np.inf for v in VARIANTS}
+    filtered = _contype_filter_model("paper", args.dt)
     for _ in range(args.rounds):
         for v in VARIANTS:
             _apply(model, v, base)
-            best[v] = min(best[v], _replay(model, trajectory, nstep))
+            best[v] = min(best[v], _replay(filtered if v == "contype filter" else model, trajectory, nstep))
     _apply(model, "as built", base)
     print(f"3. bare step cost, replayed, interleaved, best of {args.rounds} (wall clock):")
     for v, cost in best.items():
