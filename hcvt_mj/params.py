@@ -20,6 +20,7 @@ import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Literal
 
@@ -102,12 +103,13 @@ class Ratios:
     nr: float  # rr/rs, ring ratio of the planetary (Eq. 17)
     nd: float  # differential (Eq. 25)
 
-    @property
+    # cached (the controllers read them at every update); the fields are frozen
+    @cached_property
     def P1(self) -> float:
         """P1 = n1 nm na: the mechanical-path ratio from shaft 3 to the sun (Eq. 26)."""
         return self.n1 * self.nm * self.na
 
-    @property
+    @cached_property
     def K(self) -> float:
         """K = n2 nh nr / P1: the weight of the hydraulic path in D = 1 - K Nh (Eq. 26)."""
         return self.n2 * self.nh * self.nr / self.P1
