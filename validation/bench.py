@@ -14,7 +14,7 @@ of (c), the peak memory of the process (``ru_maxrss``) and the size of the .rrd,
 and pass/fail. A round measures (a), (b), (c) and (a) again, in that order, so that each ratio
 comes from figures taken seconds apart: (b)/(N a) with the mean of the two (a) around (b), (c)/(b)
 from the two runs in a row. The host's speed drifts by up to 2 x over minutes on this shared
-machine (the bare step took 16-39 us in one afternoon), so figures of different rounds do not
+machine (the bare step has taken 16-39 us here), so figures of different rounds do not
 mix: each figure is the median over ``--repeats`` rounds of its per-round value, printed with
 its range.
 
