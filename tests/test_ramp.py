@@ -161,6 +161,25 @@ def _poison(t, data):
         data.qvel[:] = np.nan
 
 
+def test_probe_follows_the_differentials_row_through_a_declutched_shift():
+    """The run's probe caches the differential's constraint row; declutching and engaging the
+    gearbox (equality 0) moves that row. At every update of a realistic run through its first
+    shift, a probe kept across updates reads what a fresh one (full lookup) reads."""
+    from hcvt_mj.ramp import _Probe, build_ramp_model
+
+    model = build_ramp_model("realistic", DESIGN)
+    kept, Vm = _Probe(model), DESIGN.hydrostat.Vm
+    declutched = []
+
+    def compare(t, data):
+        # the same row and the same product: equal, not close
+        assert kept.torques(data, Vm) == _Probe(model).torques(data, Vm), t
+        declutched.append(not data.eq_active[model.equality("gearbox").id])
+
+    run_ramp("realistic", DESIGN, model=model, duration=20.0, observer=compare)
+    assert any(declutched) and not all(declutched)
+
+
 def test_divergence_stops_the_run_with_the_sim_time():
     with pytest.raises(RampDiverged, match=r"sim time t = 0\.510 s"):
         run_ramp("paper", DESIGN, duration=1.0, observer=_poison)
