@@ -212,8 +212,8 @@ class _EqualityTorque:
     """Torque (N m, digest convention) that one equality applies to some of its joints, summed
     with weights, read fast.
 
-    sum over ``joints`` {joint: weight * sign} of weight * sign * J[row, dof] * efc_force[row] for
-    the equality's single constraint row; the row and the addresses of J[row, dof] (dense or
+    sum over ``joints`` {joint: w} of w * J[row, dof] * efc_force[row] (w: the joint's digest sign
+    times its weight) for the equality's single constraint row; the row and the addresses of J[row, dof] (dense or
     sparse layout) are cached and re-located whenever the row no longer belongs to the equality
     (the set of active constraints changed). Where no J[row, dof] can change (each ``dof`` is the
     first joint of a joint equality: 1; a one-tendon equality over a fixed tendon: its
