@@ -20,9 +20,10 @@ its own table every ``chunk_seconds`` of sim time, with the rows of ``data.qpos`
 it kept: no per-update Python in the recorder at all), and :meth:`RampRecorder.record` takes one
 sample at a time and buffers it. Either way each entity gets one ``send_columns`` per chunk (25 s
 of sim time) and the body poses come from ``mj_kinematics`` of the qpos rows at send time, so
-recording costs little next to the physics (measured by ``python -m validation.bench``). The file sink is set up before anything is logged, and
-:meth:`RampRecorder.close` (run by ``with`` on any exit, Ctrl-C included) sends the buffers, flushes
-and closes the file, so an interrupted run leaves a readable ``.rrd``.
+recording costs little next to the physics (measured by ``python -m validation.bench``). The file
+sink is set up before anything is logged, and :meth:`RampRecorder.close` (run by ``with`` on any
+exit, Ctrl-C included) sends the buffers, flushes and closes the file, so an interrupted run leaves
+a readable ``.rrd``.
 
 This module imports mujoco (for the geom type enum); ``hcvt_mj/__init__.py`` must not import it.
 """
@@ -359,14 +360,12 @@ class RampRecorder:
         self._frame_t: list[float] = []
         self._frame_qpos = _Rows()       # each frame's qpos (and mocap poses): the kinematics at send
         self._frame_mocap = _Rows()
-        self._fixed_logged = False
         self._next_scalar_k = 0          # index of the next due sample: due when t >= k * period
         self._next_pose_k = 0
         self._flushed_until = 0.0
         self._next_event = -math.inf     # record() returns at once while t < this (s)
         self._moving: NDArray[np.intp] = np.zeros(0, dtype=np.intp)
         self._moving_paths: list[str] = []
-        self._fixed: list[tuple[int, str]] = []
         self._paths: set[str] = set()    # the simulated scalar paths seen so far (analytic twins follow them)
         self._shaft_names: list[str] = []
         self._shaft_dofs: NDArray[np.intp] = np.zeros(0, dtype=np.intp)
@@ -424,7 +423,11 @@ class RampRecorder:
                 origin = bodies[chassis].removeprefix("/")
             fixed = [b for b in bodies if b != 0 and self.model.body_weldid[b] == 0
                      and self.model.body_mocapid[b] < 0]
-            self._fixed = [(b, bodies[b]) for b in fixed]
+            if fixed:               # welded to the world: the same pose at every qpos, logged once
+                mujoco.mj_kinematics(self.model, self._kin)
+                for b in fixed:
+                    rec.log(bodies[b], rr.Transform3D(translation=self._kin.xpos[b],
+                                                      quaternion=_xyzw(self._kin.xquat[b])), static=True)
             moving = [b for b in bodies if b != 0 and b not in fixed]
             self._moving = np.asarray(moving, dtype=np.intp)
             self._moving_paths = [bodies[b] for b in moving]
@@ -557,7 +560,7 @@ class RampRecorder:
                     mocap: NDArray[np.float64] | None = None) -> None:
         """Each moving body's pose at each instant ``t`` (s) from ``mj_kinematics`` of the qpos rows
         (and mocap rows: mocap_pos then mocap_quat, flattened) in the private MjData, as one
-        Transform3D column per body; the fixed bodies once, static, with the first frame."""
+        Transform3D column per body (the bodies welded to the world are logged once, in open)."""
         assert self.rec is not None and self.model is not None and self._kin is not None
         if t.size == 0:
             return
@@ -573,11 +576,6 @@ class RampRecorder:
             mujoco.mj_kinematics(model, kin)
             pos[i] = xpos                                # every body: one copy, picked out below
             quat[i] = xquat
-            if not self._fixed_logged:
-                self._fixed_logged = True
-                for b, path in self._fixed:
-                    self.rec.log(path, rr.Transform3D(translation=kin.xpos[b], quaternion=_xyzw(kin.xquat[b])),
-                                 static=True)
         tc = [_time_column(t)]
         quat = _xyzw(quat)
         for b, path in zip(self._moving.tolist(), self._moving_paths):

@@ -303,6 +303,29 @@ def test_ctrl_c_leaves_a_readable_recording(tmp_path: Path) -> None:
     assert t[-1] >= 6.0 and np.array_equal(v, np.ceil(np.arange(len(v)) * 2.5))
 
 
+def test_a_body_welded_to_the_world_is_posed_once_static(tmp_path: Path) -> None:
+    model = mujoco.MjModel.from_xml_string("""
+      <mujoco><worldbody>
+        <body name="post" pos="1 2 3" euler="0 0 90"><geom type="box" size="0.1 0.1 0.1"/></body>
+        <body name="puck"><freejoint/><geom type="sphere" size="0.1"/></body>
+      </worldbody></mujoco>""")
+    rrd = tmp_path / "welded.rrd"
+    with RampRecorder(model, rrd, shaft_signs={}) as rec:
+        rec.columns(np.zeros(1), {}, qpos=model.qpos0[None, :])
+    static = {}
+    for chunk in RrdReader(rrd).stream():
+        batch = chunk.to_record_batch()
+        if chunk.is_static and "Transform3D:translation" in batch.schema.names:
+            static[chunk.entity_path.removeprefix("/")] = (
+                batch.column("Transform3D:translation").flatten().to_numpy(zero_copy_only=False)[0],
+                batch.column("Transform3D:quaternion").flatten().to_numpy(zero_copy_only=False)[0])
+    xyz, q = static["world/post"]
+    # Transform3D stores float32: 1e-6 (m, -)
+    np.testing.assert_allclose(xyz, [1.0, 2.0, 3.0], atol=1e-6)
+    np.testing.assert_allclose(np.abs(q), [0.0, 0.0, math.sqrt(0.5), math.sqrt(0.5)], atol=1e-6)
+    assert set(_transforms(rrd)) == {"world/puck"}           # only the free body moves
+
+
 def test_bad_input_is_refused_clearly(tmp_path: Path) -> None:
     model = mujoco.MjModel.from_xml_string(SCENE)
     with pytest.raises(ValueError, match="file path, spawn"):
