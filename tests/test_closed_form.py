@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from hcvt_mj.closed_form import (flow, hydraulic_ratio, path_powers, pressure, shafts_from_engine,
+from hcvt_mj.closed_form import (flow, path_powers, pressure, shafts_from_engine,
                                  shafts_from_wheel)
 from hcvt_mj.params import RATIO_KINDS, ranger
 
