@@ -157,9 +157,9 @@ def add_tyre_contacts(spec: mujoco.MjSpec) -> None:
     """Add the tyre-road contacts to ``spec`` (the car and its road) as explicit ``<pair>``s with
     the parameters the tyre class would give a contact with any floor (the tyre's priority 1 makes
     its friction, solref and solimp the contact's): the same contacts as the contype/conaffinity
-    filter finds, with MuJoCo's broad phase left nothing to search: 3.5 % fewer instructions per
-    step (``python -m validation.step_profile``, variant "contype filter", under callgrind as its
-    docstring says). The car's tyres keep contype 1, so on any other floor of
+    filter finds, with MuJoCo's broad phase left nothing to search: 6.1k fewer instructions per
+    step (``python -m validation.step_profile --replay``, "as built" against "contype filter",
+    under callgrind as its docstring says). The car's tyres keep contype 1, so on any other floor of
     default conaffinity 1 they still touch it without pairs."""
     slide, spin, roll = TYRE_GEOM_FRICTION
     for name, tyre in tyre_pairs():

@@ -11,7 +11,8 @@ In one run, on the vehicle model of ``hcvt_mj.ramp.build_ramp_model`` (the car o
 
 It prints (b)/(N a) (the Python around the physics), (c)/(b) (the recorder), the real-time factor
 of (c), the peak memory of the process (``ru_maxrss``) and the size of the .rrd, each with its goal
-and pass/fail. A round measures (a), (b), (c) and (a) again, in that order, so that each ratio
+and pass/fail; beside them, (b) apart (the setup before the loop, and the loop's time beyond N a
+per control update) and (c) apart (the recorder's open and close). A round measures (a), (b), (c) and (a) again, in that order, so that each ratio
 comes from figures taken seconds apart: (b)/(N a) with the mean of the two (a) around (b), (c)/(b)
 from the two runs in a row. The host's speed drifts by up to 2 x over minutes on this shared
 machine (the bare step has taken 16-39 us here), so figures of different rounds do not
@@ -140,15 +141,28 @@ def main(argv: list[str] | None = None) -> int:
         t0, cpu0 = time.perf_counter(), time.thread_time()
         recorder = RampRecorder(model, args.out, analytic=analytic_ramp(design, design.ratios(RATIO_KIND)),
                                 recording_name=f"bench [{args.config}]")
-        with recorder:
+        t1 = time.perf_counter()
+        recorder.open()
+        try:
+            t2 = time.perf_counter()
             run_ramp(args.config, design, model=model, duration=args.duration, recorder=recorder)
-        c, cpu_c = time.perf_counter() - t0, time.thread_time() - cpu0
+        finally:
+            t3 = time.perf_counter()
+            recorder.close()
+        t4 = time.perf_counter()
+        c, cpu_c = t4 - t0, time.thread_time() - cpu0
         samples, frames = recorder.samples, recorder.frames
 
         a2 = bare_step_cost(trajectory.model, trajectory, nstep)
         a = 0.5 * (a1 + a2)
         sim = result.steps * model.opt.timestep   # every step the run took: the ramp and its pre-roll
+        updates = result.steps // nstep              # control updates, pre-roll included
         rounds.append({"a": a, "a_us": a * 1e6, "b": b, "c": c, "cpu_b": cpu_b, "cpu_c": cpu_c,
+                       # (b) apart: before the loop, and the loop's time beyond N a per update
+                       "setup_b_ms": (b - result.wall_time) * 1e3,
+                       "python_per_update_us": (result.wall_time - result.steps * a) / updates * 1e6,
+                       # (c) apart: the recorder's open (geometry, blueprint) and close (footer)
+                       "open_c_ms": (t2 - t1) * 1e3, "close_c_ms": (t4 - t3) * 1e3,
                        "python_overhead": b / (result.steps * a), "recording_overhead": c / b,
                        "real_time_factor": sim / c})
     assert result is not None
@@ -171,6 +185,8 @@ def main(argv: list[str] | None = None) -> int:
         "control_dt": result.control_dt, "repeats": args.repeats,
         "bare_step_us": a * 1e6, "ramp_wall_s": b, "ramp_recorded_wall_s": c,
         "ramp_cpu_s": med("cpu_b"), "ramp_recorded_cpu_s": med("cpu_c"),
+        "setup_ms": med("setup_b_ms"), "python_per_update_us": med("python_per_update_us"),
+        "recorder_open_ms": med("open_c_ms"), "recorder_close_ms": med("close_c_ms"),
         "python_overhead": med("python_overhead"), "recording_overhead": med("recording_overhead"),
         "real_time_factor": med("real_time_factor"), "rounds": rounds,
         "peak_memory_mb": peak_mb, "rrd_bytes": os.path.getsize(args.out), "rrd": str(args.out),
@@ -182,8 +198,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  (a) bare mj_step (replayed)       {a * 1e6:9.2f} us   {spread('a_us', '.2f')} (N a = {steps * a:.3f} s)")
     print(f"  (b) ramp, no recording            {b:9.3f} s    {spread('b', '.3f')} (main-thread CPU "
           f"{med('cpu_b'):.3f} s)")
+    print(f"      before the loop {med('setup_b_ms'):.1f} ms; in the loop, beyond N a: "
+          f"{med('python_per_update_us'):.1f} us per control update {spread('python_per_update_us', '.1f')}")
     print(f"  (c) ramp, recording               {c:9.3f} s    {spread('c', '.3f')} (main-thread CPU "
           f"{med('cpu_c'):.3f} s); {samples} scalar instants, {frames} pose frames")
+    print(f"      recorder open {med('open_c_ms'):.1f} ms, close {med('close_c_ms'):.1f} ms")
     print(f"  (b)/(N a)  Python around physics  {figures['python_overhead']:9.3f}      "
           f"{judge('python_overhead', figures['python_overhead'])} {spread('python_overhead', '.3f')}")
     print(f"  (c)/(b)    recording              {figures['recording_overhead']:9.3f}      "
