@@ -167,7 +167,7 @@ def test_file_that_is_not_toml_is_a_clear_error(tmp_path):
 def test_file_that_is_not_utf8_is_a_clear_error(tmp_path):
     path = tmp_path / "v.toml"
     path.write_bytes(b'name = "\xff"\n')
-    with pytest.raises(DesignFileError, match=rf"{re.escape(str(path))}: not valid TOML"):
+    with pytest.raises(DesignFileError, match=rf"{re.escape(str(path))}: not UTF-8 text \(byte 8\)"):
         load_design(path)
 
 

@@ -112,7 +112,7 @@ def test_a_sweep_file_beyond_1_mib_a_device_or_a_fifo_is_refused(tmp_path):
         read_vehicle_file(tmp_path)
     big = tmp_path / "big.toml"
     big.write_text("# " + "x" * (1 << 20) + "\n")
-    with pytest.raises(SweepFileError, match="larger than 1024 KiB"):
+    with pytest.raises(SweepFileError, match="larger than 1 MiB"):
         load_sweep(big)
 
 
@@ -152,7 +152,7 @@ def test_a_vehicle_file_beyond_1_mib_is_refused_after_a_bounded_read(tmp_path):
     with big.open("w") as f:
         f.write("# a comment\n")
         f.truncate(2 << 20)          # sparse: 2 MiB of zeros, no disk
-    with pytest.raises(DesignFileError, match="larger than 1024 KiB"):
+    with pytest.raises(DesignFileError, match="larger than 1 MiB"):
         read_vehicle_file(big)
 
 

@@ -23,13 +23,13 @@ from __future__ import annotations
 
 import math
 import re
-import stat
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from hcvt_mj.paper.files import read_text
 from hcvt_mj.paper.plausibility import PEAK_ACCELERATION
 
 Array = NDArray[np.float64]
@@ -107,30 +107,6 @@ def _cell(text: str) -> str:
     return repr(text) if _SHOWN.fullmatch(text) else f"a text of {len(text)} characters"
 
 
-def _read_bounded(path: Path) -> str:
-    """The text of the regular file ``path``, at most :data:`MAX_CYCLE_BYTES`, a UTF-8 BOM
-    dropped; CycleError otherwise (a device, a FIFO, a directory, a huge file)."""
-    try:
-        info = path.stat()
-    except FileNotFoundError:
-        raise CycleError(f"{path}: no such cycle file (or name one of {', '.join(NAMED)})") from None
-    except OSError as e:
-        raise CycleError(f"{path}: cannot read the cycle file: {e.strerror or e}") from None
-    if not stat.S_ISREG(info.st_mode):
-        raise CycleError(f"{path}: not a regular file (a cycle is a CSV file)")
-    try:
-        with path.open("rb") as f:
-            data = f.read(MAX_CYCLE_BYTES + 1)
-    except OSError as e:
-        raise CycleError(f"{path}: cannot read the cycle file: {e.strerror or e}") from None
-    if len(data) > MAX_CYCLE_BYTES:
-        raise CycleError(f"{path}: larger than {MAX_CYCLE_BYTES >> 20} MiB; not a drive cycle")
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError as e:
-        raise CycleError(f"{path}: not UTF-8 text (byte {e.start})") from None
-
-
 def load_cycle(which: str | Path) -> Cycle:
     """One of :data:`NAMED` or a CSV path (module docstring), within the bounds above; CycleError
     with one line otherwise, naming the line and the value (never other content of the file)."""
@@ -138,8 +114,9 @@ def load_cycle(which: str | Path) -> Cycle:
     path = CYCLE_DIR / f"{name}.csv" if name in NAMED else Path(which)
     source = ("US EPA dynamometer driving schedule via NREL FASTSim (hcvt_mj/data/cycles/README.md)"
               if name in NAMED else str(path))
-    rows = [(n, ln.strip()) for n, ln in enumerate(_read_bounded(path).splitlines(), start=1)
-            if ln.strip()]
+    text = read_text(path, what="cycle file", limit=MAX_CYCLE_BYTES, error=CycleError,
+                     missing=f" (or name one of {', '.join(NAMED)})")
+    rows = [(n, ln.strip()) for n, ln in enumerate(text.splitlines(), start=1) if ln.strip()]
     if len(rows) < 3:
         raise CycleError(f"{path}: a cycle needs a header and at least two rows")
     head = [h.strip() for h in rows[0][1].split(",")]

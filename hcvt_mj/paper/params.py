@@ -24,6 +24,8 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any, Literal
 
+from hcvt_mj.paper.files import read_text
+
 RatioKind = Literal["as_built", "paper_table", "idealised"]
 RATIO_KINDS: tuple[RatioKind, ...] = ("as_built", "paper_table", "idealised")
 
@@ -475,21 +477,10 @@ def resolve_base(raw: dict[str, Any], path: str | Path, depth: int = 0) -> dict[
 
 def read_vehicle_file(path: str | Path) -> dict[str, Any]:
     """The raw TOML tables of a vehicle file (file units, unchecked), or a DesignFileError."""
-    path = Path(path)
+    text = read_text(path, what="vehicle file", limit=MAX_FILE_BYTES, error=DesignFileError)
     try:
-        if path.exists() and not path.is_file():   # a FIFO would block open(), a device never end
-            raise DesignFileError(f"{path}: cannot read the vehicle file: not a regular file")
-        with path.open("rb") as f:
-            text = f.read(MAX_FILE_BYTES + 1)    # bounded: /dev/zero or a huge file ends here
-        if len(text) > MAX_FILE_BYTES:
-            raise DesignFileError(f"{path}: larger than {MAX_FILE_BYTES // 1024} KiB; not a "
-                                  "vehicle file")
-        return tomllib.loads(text.decode("utf-8"))
-    except FileNotFoundError:
-        raise DesignFileError(f"{path}: no such vehicle file") from None
-    except OSError as e:   # a directory, no permission, ...
-        raise DesignFileError(f"{path}: cannot read the vehicle file: {e}") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
         raise DesignFileError(f"{path}: not valid TOML: {e}") from None
 
 

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from hcvt_mj.paper import design_rules
+from hcvt_mj.paper.files import read_text
 from hcvt_mj.paper.params import (CM3_PER_REV, RANGER_TOML, Design, DesignFileError,
                                   design_from_toml, read_vehicle_file, resolve_base)
 
@@ -480,18 +481,10 @@ def load_sweep(path: str | Path, max_runs: int | None = None) -> Sweep:
     import tomllib
     path = Path(path)
     limit = MAX_RUNS if max_runs is None else max_runs
+    text = read_text(path, what="sweep file", limit=MAX_SWEEP_FILE_BYTES, error=SweepFileError)
     try:
-        if path.exists() and not path.is_file():   # a FIFO would block open(), a device never end
-            raise SweepFileError(f"{path}: not a regular file (a sweep file is a TOML file)")
-        with path.open("rb") as f:
-            data = f.read(MAX_SWEEP_FILE_BYTES + 1)   # bounded: /dev/zero or a huge file ends here
-        if len(data) > MAX_SWEEP_FILE_BYTES:
-            raise SweepFileError(f"{path}: larger than {MAX_SWEEP_FILE_BYTES >> 10} KiB; not a "
-                                 "sweep file")
-        raw = tomllib.loads(data.decode("utf-8"))
-    except OSError as e:
-        raise SweepFileError(f"{path}: cannot read the sweep file: {e.strerror or e}") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
         raise SweepFileError(f"{path}: not valid TOML: {e}") from None
     try:
         return _sweep(path, raw, limit)
