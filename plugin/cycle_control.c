@@ -11,7 +11,7 @@
 //               downshift a band below, a kick-down past the gear's full load); the CVT's "paper" strategy (Eq. 44 gears, Eq. 43 alpha:
 //               the engine held at wo's speed); its "efficient" one (the engine at the speed of
 //               least fuel for the power asked for: the optimal operating line, tabulated in
-//               "ool_speeds", with a speed band and a least dwell in a gear); either car's
+//               "ool_speeds", with a speed band and a hold against hunting); either car's
 //               "optimal" one (the fuel bound's gear and engine speed, written per period into
 //               userdata, as feed-forward: OptimalGear, OptimalAlpha);
 //   powertrain  the state machine stop / launch / drive / shift / neutral: clutch capacity or
@@ -83,7 +83,7 @@ enum { kInFfGear = kInUpshift + kMaxGears - 1, kInFfWe, kInputs };     // the op
 enum { kSArmed = kRow, kSStep, kSState, kSTstate, kSGear, kSAlpha, kSIdleI, kSDriverI, kSGearSet,
        kSAlphaSet, kSLocked, kSCapacity, kSBrake, kSTarget, kSPower, kSInGear, kSX0, kSJe, kSMbase,
        kSStrategy, kSRolling, kSUp, kSFfGear = kSUp + kMaxGears, kSFfWe,
-       kSTeCeiling, kSOver, kNState };
+       kSTeCeiling, kSOver, kSLastDir, kNState };
 // row columns (hcvt_mj.scenarios.cycle.drive.COLUMNS)
 enum { cT, cV, cVref, cX, cW, cWe, cW3, cTe, cF, cGear, cNt, cAlpha, cState, cLocked, cCapacity,
        cBrake, cClutch, cTw, cP, cQe, cPeq, cPfdof, cPften, cPcon, cProad, cHydIn, cHydOut, cWfl,
@@ -95,7 +95,7 @@ enum {
   aShiftTimeout, aShiftSlipIn, aSyncTime, aClutchMax, aFrontShare, aSigns, aDownBand,
   aP1, aCvtNd, aK, aVpVm, aVm, aWo, aWheelTorqueMax, aUpshifts, aShiftBand, aOolSpeeds,
   aOolStep, aOolRate, aWFloor, aPowerTime, aHoldTime, aSpeedBand, aDamping, aKleak, aN2,
-  aSlipInRate, aFullSpeeds, aFullTorques, aKickRelease, aKickDelay, aWOverrun, kNumAttr
+  aSlipInRate, aFullSpeeds, aFullTorques, aKickRelease, aKickDelay, aWOverrun, aHoldBand, kNumAttr
 };
 static const char* kAttributes[kNumAttr] = {
   "control_dt", "mass", "drag", "rolling", "tire_radius", "gear_ratios", "nd", "max_torque",
@@ -105,7 +105,7 @@ static const char* kAttributes[kNumAttr] = {
   "downshift_band", "P1", "cvt_nd", "K", "Vp_over_Vm", "Vm", "wo", "wheel_torque_max",
   "upshifts", "shift_band", "ool_speeds", "ool_power_step", "ool_rate", "w_floor", "power_time",
   "hold_time", "speed_band", "engine_damping", "Kleak", "n2", "slip_in_rate", "full_load_speeds",
-  "full_load_torques", "kickdown_release", "kickdown_delay", "w_overrun"};
+  "full_load_torques", "kickdown_release", "kickdown_delay", "w_overrun", "hold_band"};
 // What each key must be: unit, required, fallback, lower bound, open (>) or closed (>=), upper
 // bound (exclusive); a list's spec bounds each of its numbers. Every key needs its entry here
 // (a key without one is refused: "has no range"). Where a bound comes from the vehicle file's
@@ -192,7 +192,7 @@ static const HcvtKeySpec kSpecs[kNumAttr] = {
   [aOolRate] = {"rad/s^2", 1, 0.0, 0.0, 1, 1e5},
   // the operating line's floor, 1100 rpm: the rated speed's range
   [aWFloor] = HCVT_SPEC_ENGINE_SPEED,
-  // the power demand's filter and the least dwell in a gear, 1 s and 3 s; 1000 s is a cycle
+  // the power demand's filter and the hold against a shift back, 1 s and 3 s; 1000 s is a cycle
   [aPowerTime] = {"s", 1, 0.0, 0.0, 1, 1000.0},
   [aHoldTime] = {"s", 1, 0.0, 0.0, 0, 1000.0},
   // the engine's speed band about its target, 5 %: a share
@@ -214,6 +214,9 @@ static const HcvtKeySpec kSpecs[kNumAttr] = {
   // the efficient strategy's target with no power asked (the fuel cut's speed + 100 rpm): the
   // rated speed's range
   [aWOverrun] = HCVT_SPEC_ENGINE_SPEED,
+  // the efficient strategy's hold against hunting: a shift back within the dwell waits only while
+  // the engine is within this share of its target, 15 %; 10 is any engine speed
+  [aHoldBand] = {"-", 1, 0.0, 0.0, 0, 10.0},
 };
 
 typedef struct {
@@ -233,7 +236,7 @@ typedef struct {
   mjtNum full_w[kMaxFull], full_T[kMaxFull];   // the full-load curve: speeds (rising), torques
   // CVT
   mjtNum P1, cvt_nd, K, vp_vm, Vm, wo, k, T_wheels_max, shift_band, ool_step, ool_rate, w_floor;
-  mjtNum power_time, hold_time, speed_band, damping, Kleak, n2, slip_in_rate, w_overrun;
+  mjtNum power_time, hold_time, speed_band, damping, Kleak, n2, slip_in_rate, w_overrun, hold_band;
   int nup, nool;
   mjtNum up_hat[kMaxGears], ool[kMaxOol];
 } Cycle;
@@ -409,6 +412,7 @@ static Cycle* Create(const mjModel* m, int instance) {
     bad |= Scalar(m, instance, aN2, &c->n2);
     bad |= Scalar(m, instance, aSlipInRate, &c->slip_in_rate);
     bad |= Scalar(m, instance, aWOverrun, &c->w_overrun);
+    bad |= Scalar(m, instance, aHoldBand, &c->hold_band);
     c->nup = bad ? -1 : List(m, instance, aUpshifts, 1, kMaxGears, c->up_hat);
     c->nool = bad ? -1 : List(m, instance, aOolSpeeds, 1, kMaxOol, c->ool);
     if (bad || c->nup < 0 || c->nool < 0) {
@@ -487,8 +491,12 @@ static mjtNum WeTarget(const Cycle* c, mjtNum* s, mjtNum power) {
 }
 
 // the efficient strategy's gear for wheel speed w in `gear` with the target engine speed we: keep
-// the gear within the speed band of the target (or within the dwell), else the gear whose alpha
-// holds the target nearest its middle, else one gear towards it
+// the gear within the speed band of the target, else the gear whose alpha holds the target
+// nearest its middle, else one gear towards it; a shift back against the last one (hunting:
+// A B A) waits until hold_time after that shift, while the engine stays within hold_band of the
+// target and between 0.9 w_floor and the rated speed. The clock (kSInGear) counts from the last
+// gear change; a shift on in the same direction (a stroke run out as the car speeds up or slows
+// down), the first shift after a launch and an engine farther off than hold_band shift at once.
 static int EfficientGear(const Cycle* c, mjtNum* s, mjtNum w, int gear, mjtNum we) {
   s[kSInGear] += c->dt;
   mjtNum cw = c->cvt_nd * c->gear[gear] / c->P1 * w;
@@ -496,11 +504,7 @@ static int EfficientGear(const Cycle* c, mjtNum* s, mjtNum w, int gear, mjtNum w
   mjtNum we_now = we > lo ? we : lo;
   we_now = we_now < hi ? we_now : hi;
   mjtNum b = 1.0 + c->speed_band;
-  if ((we / b <= we_now && we_now <= we * b) ||
-      (s[kSInGear] < c->hold_time && 0.9 * c->w_floor < we_now && we_now < c->w_rated)) {
-    return gear;
-  }
-  s[kSInGear] = 0.0;
+  if (we / b <= we_now && we_now <= we * b) return gear;
   int best = -1;
   mjtNum best_a = INFINITY;
   for (int g = 0; g < c->ngear; g++) {
@@ -509,9 +513,19 @@ static int EfficientGear(const Cycle* c, mjtNum* s, mjtNum w, int gear, mjtNum w
       best_a = fabs(a), best = g;
     }
   }
-  if (best >= 0) return best;
-  if (we_now > we) return gear + 1 < c->ngear - 1 ? gear + 1 : c->ngear - 1;
-  return gear - 1 > 0 ? gear - 1 : 0;
+  if (best < 0) {
+    if (we_now > we) best = gear + 1 < c->ngear - 1 ? gear + 1 : c->ngear - 1;
+    else best = gear - 1 > 0 ? gear - 1 : 0;
+  }
+  if (best == gear) return gear;
+  mjtNum dir = best > gear ? 1.0 : -1.0, f = 1.0 + c->hold_band;
+  if (dir * s[kSLastDir] < 0 && s[kSInGear] < c->hold_time && we / f <= we_now &&
+      we_now <= we * f && 0.9 * c->w_floor < we_now && we_now < c->w_rated) {
+    return gear;
+  }
+  s[kSInGear] = 0.0;
+  s[kSLastDir] = dir;
+  return best;
 }
 
 static mjtNum FullLoad(const Cycle* c, mjtNum we);
@@ -700,6 +714,14 @@ static void BrakeBlend(const Cycle* c, mjtNum we, mjtNum T_wheels, mjtNum ratio,
   *brake = T_wheels < 0 ? Pos(-T_wheels + *Te * ratio) : 0.0;
 }
 
+// the efficient CVT's slip-in after a shift (rolling) with the gearbox side at w_gearbox: it slips
+// in while the driver brakes too, where the engine locked there turns above the neutral margin
+// (the other strategies and the stock truck declutch: neutral)
+static int BrakingSlipIn(const Cycle* c, const mjtNum* s, mjtNum w_gearbox) {
+  return c->cvt && Efficient(s) && !Optimal(s) && s[kSRolling] > 0.5 &&
+         w_gearbox >= c->neutral_margin * c->w_idle;
+}
+
 static Command Cmd(mjtNum Te, int lock, mjtNum capacity, mjtNum brake, int gear, mjtNum alpha) {
   Command cmd = {Te, capacity, brake, alpha, lock, gear};
   return cmd;
@@ -714,6 +736,7 @@ static Command Powertrain(const Cycle* c, mjtNum* s, mjtNum w, mjtNum we, mjtNum
   if ((int)s[kSState] == kStop) {
     if (!stopping && F > 0) {
       s[kSGear] = gear = 0;
+      s[kSLastDir] = 0.0;                 // (a launch: no shift to hunt against)
       To(s, kLaunch);
       s[kSRolling] = 0;
     } else {
@@ -738,6 +761,7 @@ static Command Powertrain(const Cycle* c, mjtNum* s, mjtNum w, mjtNum we, mjtNum
       if (Optimal(s)) {
         s[kSGear] = gear = OptimalRestart(c, s, w);
       } else {
+        s[kSLastDir] = 0.0;
         s[kSGear] = gear = c->cvt ? StrategyGear(c, s, w, 0, power, T_wheels)
                                   : HcvtHysteresisGear(s + kSUp, c->ngear - 1, w, 0, 0.0);
       }
@@ -751,6 +775,17 @@ static Command Powertrain(const Cycle* c, mjtNum* s, mjtNum w, mjtNum we, mjtNum
   if (state == kLaunch) {
     Nt = c->gear[gear];
     ratio = Ratio(c, alpha, Nt);
+    if (F <= 0 && BrakingSlipIn(c, s, Nt * w3)) {
+      // the efficient CVT's slip-in after a shift while the driver brakes: the engine held at the
+      // gearbox side's speed, locked on the match, so that the closed throttle brakes with the car
+      // on its fuel cut (declutched, it idled at the idle rate until the driver asked for power)
+      if (SlipInLocks(c, we, Nt * w3)) {
+        To(s, kDrive);
+        s[kSTeCeiling] = c->slip_in_rate * c->dt;
+        return Cmd(0.0, 1, 0.0, Pos(-T_wheels), gear, alpha);
+      }
+      return Cmd(Idle(c, s, we, Nt * w3, 0.0), 0, 0.0, Pos(-T_wheels), gear, alpha);
+    }
     if (F <= 0) {
       To(s, kNeutral);
       return Cmd(Idle(c, s, we, c->w_idle, 0.0), 0, 0.0, Pos(-T_wheels), gear, alpha);

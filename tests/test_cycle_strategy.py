@@ -30,8 +30,8 @@ _gear.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int, ctypes.c_doubl
 
 
 class Strategy:
-    """The plugin's efficient gear choice on a fresh model and data (its dwell clock at 0: as
-    just shifted), the target speed given at each update."""
+    """The plugin's efficient gear choice on a fresh model and data (no shift yet, so no shift
+    back to hold), the target speed given at each update."""
 
     def __init__(self) -> None:
         self.model = build_cycle_model(DESIGN, "cvt")
@@ -92,25 +92,53 @@ def test_without_the_band_the_same_dither_shifts_once_into_the_middle_gear(monke
         assert abs(alpha_for(w, new, target)) < 1.0
 
 
-def test_a_target_that_leaves_the_band_shifts_once_into_the_middle_gear():
-    # the target 10 % below the edge (outside the band) from the start: one shift, into the gear
-    # of least |alpha|, after the dwell (the strategy starts just shifted), and no other
+def test_a_target_that_leaves_the_band_shifts_at_once_into_the_middle_gear():
+    # the target 10 % below the edge (outside the band) from the start: one shift, at the first
+    # update (no shift before it to hunt against), into the gear of least |alpha|, and no other
     w, we = _edge()
     gears = _drive(np.full(6000, 0.9 * we), w, EDGE_GEAR)
-    at = np.flatnonzero(np.diff(gears))
-    assert at.size == 1 and at[0] * DT == pytest.approx(cc.HOLD_TIME, abs=2 * DT)
     alphas = [abs(alpha_for(w, r, 0.9 * we)) for r in DESIGN.gear_ratios]
-    assert gears[-1] == min((a, g) for g, a in enumerate(alphas) if a <= 1.0)[1]
+    best = min((a, g) for g, a in enumerate(alphas) if a <= 1.0)[1]
+    assert best != EDGE_GEAR and set(gears) == {best}
 
 
-def test_no_two_shifts_come_closer_than_the_dwell_whatever_the_target():
-    # a random target every update for 200 s: the dwell bounds the shifts at one per HOLD_TIME
+def _unit_wheel_speed(u: float) -> float:
+    """The wheel speed at which gear Nt at alpha = 0 turns the engine at Nt u (Eq. 26, D = 1)."""
+    return u * RATIOS.P1 / RATIOS.nd
+
+
+def test_no_shift_back_comes_within_the_dwell_while_the_engine_is_near_its_target():
+    # a random target every update for 200 s between 1.55 u and 2.25 u (u = 1200 rpm): the 3rd
+    # gives 1.2-2.0 u, the 2nd 1.76-2.93 u (Eq. 26, D = 1 -+ k), so the target keeps crossing from
+    # one gear's reach to the other's, and the gear held is always within 15 % (HOLD_BAND) of it:
+    # every shift that reverses the one before it comes at least HOLD_TIME after it (no A B A)
+    u = 1200.0 * cc.RPM
+    top_3rd, low_2nd = 1.5 / (1.0 - K), 2.2 / (1.0 + K)            # x u, Eq. 26 at alpha = +-1
+    assert top_3rd * (1.0 + cc.HOLD_BAND) >= 2.25 and low_2nd <= 1.55 * (1.0 + cc.HOLD_BAND)
     rng = np.random.default_rng(1)
-    w, _ = _edge()
-    gears = np.array(_drive(rng.uniform(1200.0, 4000.0, 20000) * cc.RPM, w, EDGE_GEAR))
+    gears = np.array(_drive(rng.uniform(1.55, 2.25, 20000) * u, _unit_wheel_speed(u), EDGE_GEAR))
+    assert set(gears) == {EDGE_GEAR - 1, EDGE_GEAR}
     at = np.flatnonzero(np.diff(gears))
-    assert at.size >= 2                              # the target does move the gear
-    assert np.all(np.diff(at) * DT >= cc.HOLD_TIME - DT)
+    assert at.size >= 10                             # the target does move the gear, back and forth
+    assert np.all(np.diff(at) * DT >= cc.HOLD_TIME - DT)   # (each shift here reverses the last)
+
+
+def test_a_shift_back_with_the_engine_far_off_its_target_goes_at_once():
+    # into the 2nd (target 2.2 u: the 3rd reaches 2.0 u), then a target of 1.4 u: the 2nd's least
+    # speed, 1.76 u, is more than 15 % (HOLD_BAND) above it, so the shift back to the 3rd (alpha
+    # -0.29) is not held; at 1.6 u (within the hold band) it waits HOLD_TIME after the first shift
+    u = 1200.0 * cc.RPM
+    w = _unit_wheel_speed(u)
+    for second, wait in ((1.4, 0.0), (1.6, cc.HOLD_TIME)):
+        s = Strategy()
+        assert s.gear(w, EDGE_GEAR, 2.2 * u) == EDGE_GEAR - 1       # at once: no shift before it
+        assert 1.76 * u / (second * u) > 1.0 + cc.SPEED_BAND
+        gears = []
+        for _ in range(600):
+            gears.append(s.gear(w, EDGE_GEAR - 1, second * u) if not gears or
+                         gears[-1] == EDGE_GEAR - 1 else s.gear(w, gears[-1], second * u))
+        back = gears.index(EDGE_GEAR)
+        assert (back + 1) * DT == pytest.approx(max(wait, DT), abs=1.5 * DT)
 
 
 def test_the_hook_refuses_the_stock_truck_and_a_gear_out_of_range():

@@ -16,7 +16,7 @@ of :mod:`~hcvt_mj.quasistatic.demand` and :mod:`~hcvt_mj.quasistatic.driveline` 
 * the ratio strategies: the stock truck's upshift wheel speeds with the downshift band and the kick-down; the CVT's
   ``paper`` strategy (Eq. 44 gears with the hysteresis band on w / wo, Eq. 43 alpha); its
   ``efficient`` one (the optimal operating line at the low-passed power, moving at most
-  ``ool_rate``; the speed band and the least dwell in a gear; the gear whose alpha holds the target
+  ``ool_rate``; the speed band and the hold against hunting; the gear whose alpha holds the target
   nearest its middle): the plugin's ``HcvtHysteresisGear``, ``WeTarget`` and ``EfficientGear``;
   either car's ``optimal`` one (the fuel bound's gear and engine speed as feed-forward,
   :mod:`~hcvt_mj.bound.feedforward`; the CVT keeps its gear while its stroke can hold the
@@ -93,8 +93,9 @@ class Controls:
     speeds and downshift band (rad/s), its kick-down's release share (-) and delay (s; the
     defaults: no kick-down); the CVT's Eq. 44 upshifts (w / wo) and band; the efficient
     strategy's operating line (rad/s at ool_power_step, 2 ool_power_step, ... W), its rate (rad/s
-    per s), floor (rad/s), power filter (s), dwell (s) and speed band (-), its target where the
-    driver asks for no power (rad/s; 0: the floor's); the CVT's torque cap (x Pmax)."""
+    per s), floor (rad/s), power filter (s), hold against a shift back (s) and its reach (-, a
+    share of the target), speed band (-), its target where the driver asks for no power (rad/s;
+    0: the floor's); the CVT's torque cap (x Pmax)."""
 
     preview: float
     driver_ki: float
@@ -115,6 +116,7 @@ class Controls:
     w_floor: float
     power_time: float
     hold_time: float
+    hold_band: float
     speed_band: float
     p_margin: float
     kickdown_release: float = 1.0
@@ -245,6 +247,7 @@ class _Strategy:
         self.power = np.zeros(n)
         self.target = np.full(n, c.w_floor)
         self.in_gear = np.zeros(n)
+        self.last_dir = np.zeros(n)                       # the last shift's direction (+1 up)
         self.w_rated = ds.base.engine.max_power_speed
         self.idle = ds.base.engine.idle_speed
         self.nd_stock = ds.base.nd
@@ -358,25 +361,30 @@ class _Strategy:
     def efficient_gear(self, w: float, gear: NDArray[np.int64], we: Array,
                        mask: NDArray[np.bool_]) -> NDArray[np.int64]:
         """The plugin's EfficientGear at wheel speed ``w`` with the target engine speeds ``we``
-        where ``mask``: keep the gear within the speed band or the dwell, else the gear whose
-        alpha holds the target nearest its middle, else one gear towards it."""
+        where ``mask``: keep the gear within the speed band, else the gear whose alpha holds the
+        target nearest its middle, else one gear towards it; a shift back against the last one
+        waits for the hold time after it while the engine is within the hold band."""
         c = self.c
         self.in_gear = np.where(mask, self.in_gear + self.dt, self.in_gear)
         cw = self.cvt_nd * self.Nt[gear] / self.P1 * w
         we_now = np.minimum(np.maximum(we, cw / (1.0 + self.k)), cw / (1.0 - self.k))
         b = 1.0 + c.speed_band
-        keep = ((we / b <= we_now) & (we_now <= we * b)) | (
-            (self.in_gear < c.hold_time) & (0.9 * c.w_floor < we_now) & (we_now < self.w_rated))
-        change = mask & ~keep
-        if not change.any():                      # most updates: every design keeps its gear
+        out = mask & ~((we / b <= we_now) & (we_now <= we * b))
+        if not out.any():                         # most updates: every design keeps its gear
             return gear
-        self.in_gear = np.where(change, 0.0, self.in_gear)
         a_g = _alpha_for(self.cvt_nd, self.Nt[:, None], self.P1, self.k, w, we)     # (gears, designs)
         score = np.where((a_g >= -1.0) & (a_g <= 1.0), np.abs(a_g), np.inf)
         best = np.argmin(score, axis=0)
         G = self.Nt.size
         step_g = np.where(we_now > we, np.minimum(gear + 1, G - 1), np.maximum(gear - 1, 0))
         new = np.where(np.isfinite(score.min(axis=0)), best, step_g)
+        d = np.sign(new - gear).astype(float)
+        f = 1.0 + c.hold_band
+        hold = ((d * self.last_dir < 0) & (self.in_gear < c.hold_time) & (we / f <= we_now)
+                & (we_now <= we * f) & (0.9 * c.w_floor < we_now) & (we_now < self.w_rated))
+        change = out & (new != gear) & ~hold
+        self.in_gear = np.where(change, 0.0, self.in_gear)
+        self.last_dir = np.where(change, d, self.last_dir)
         return np.where(change, new, gear)
 
 
@@ -479,6 +487,7 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
         go = ~halt & (Fd > 0)
         s = (mode == STOP) & go                  # stop -> launch in 1st
         gear = np.where(s, 0, gear)
+        st.last_dir = np.where(s, 0.0, st.last_dir)     # a launch: no shift to hunt against
         mode = np.where(s, LAUNCH, mode)
         roll = roll & ~s
         neu = mode == NEUTRAL
@@ -486,6 +495,7 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
             mode = np.where(neu & (vd < 0.05) & halt, STOP, mode)
             up = neu & go
             if up.any():
+                st.last_dir = np.where(up, 0.0, st.last_dir)
                 gear = np.where(up, st.gear(wd, np.zeros(n, np.int64), power, up, True), gear)
                 mode = np.where(up, LAUNCH, mode)
                 roll = roll & ~up
@@ -501,7 +511,11 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
         we_kin = ratio * wd
         lau = mode == LAUNCH
         if lau.any():
-            mode = np.where(lau & (Fd <= 0), NEUTRAL, mode)
+            # the efficient CVT's slip-in after a shift while the driver brakes: locked (the
+            # plugin's BrakingSlipIn) where the engine turns above the neutral margin there
+            brake_in = (lau & roll & (Fd <= 0) & (we_kin >= c.neutral_margin * idle)
+                        if st.cvt and st.eff else np.zeros(n, bool))
+            mode = np.where(brake_in, DRIVE, np.where(lau & (Fd <= 0), NEUTRAL, mode))
             demand = np.minimum(Fd * R / ratio, c.clutch_launch_max * T_max)
             w_launch = launch_speed(c, T_max, idle, roll, demand, we_kin)
             locks = lau & (Fd > 0) & (we_kin >= w_launch - lock_slip) & (we_kin >= 0.9 * idle)

@@ -91,13 +91,17 @@ P_MARGIN = 0.95            # the CVT's torque cap at this x Pmax: room for the w
                            # the speed loop's ripple (at 1.0 the UDDS peak reached 1.011 Pmax)
 
 
-# The efficient strategy's gear choice: a hysteresis band on the engine speed and a least dwell.
+# The efficient strategy's gear choice: a hysteresis band on the engine speed and a hold against
+# hunting.
 # A gear gives the engine the target speed where its alpha can, else the nearest it can (alpha
 # held at -1 or +1): we_g (Eq. 26, D = 1 - k alpha in [1 - k, 1 + k]).
 #
 # * keep the present gear while we_g is within SPEED_BAND b of the target,
-#   we_target / (1 + b) <= we_g <= (1 + b) we_target, or for HOLD_TIME after a shift (while we_g
-#   stays between 0.9 x W_FLOOR and the rated-power speed);
+#   we_target / (1 + b) <= we_g <= (1 + b) we_target;
+# * a shift back against the last one (A B A, hunting) waits until HOLD_TIME after that shift,
+#   while we_g stays within HOLD_BAND of the target and between 0.9 x W_FLOOR and the rated-power
+#   speed; a shift on in the same direction (the stroke run out as the car keeps speeding up or
+#   slowing down), the first after a launch, or one with the engine farther off goes at once;
 # * else shift into the gear whose alpha holds the target nearest its middle (the least |alpha|):
 #   from there the target can move by the most before the next shift (a factor 1 / (1 - k) = 1.33
 #   up or 1 + k = 1.25 down from the middle), and the hydrostat carries the least flow (Eqs.
@@ -113,12 +117,20 @@ P_MARGIN = 0.95            # the CVT's torque cap at this x Pmax: room for the w
 # scaled map's fuel rate at the same power is at most 2.2 % above the line's from 4 to 15 kW (2.17 %
 # at 6 kW; 3.1 % at 20 kW; tests/test_cycle_strategy.py), the price of not
 # shifting. So a target that wanders by less than b around a gear's edge never shifts, one that
-# leaves the band shifts once into the middle gear, and no two shifts come closer than HOLD_TIME
-# whatever the demand.
+# leaves the band shifts once into the middle gear, and no shift back comes within HOLD_TIME of
+# the last one while the engine is within HOLD_BAND of its target. The earlier rule held every
+# gear HOLD_TIME whatever the target, its clock restarted at each look out of the band: after a
+# launch the car kept 1st to 2834 rpm (paper config, UDDS 408 s) where the line asked about 2000,
+# and slowing down it kept a gear whose stroke had run out until the engine fell below the
+# neutral margin and declutched (idling, where a lower gear keeps it on its fuel cut).
 OOL_RATE = 150.0           # rad/s per s
 W_FLOOR = 1100.0 * RPM     # rad/s, the lowest target speed
 POWER_TIME = 1.0           # s, low-pass of the power the driver asks for
-HOLD_TIME = 3.0            # s, the least time in a gear before the next shift (no hunting)
+HOLD_TIME = 3.0            # s, a shift back waits this long after the last shift (no hunting)
+# the hold's reach: a shift back within HOLD_TIME waits only while the engine is within this share
+# of its target (AN ESTIMATE, no source: on the twin's UDDS, both configs, 0.10 and 0.25 moved
+# the fuel by at most 0.2 % against 0.15)
+HOLD_BAND = 0.15
 SPEED_BAND = 0.05          # the engine within 5 % of the target speed: no shift
 OOL_POWER_STEP = 500.0     # W, the optimal line's table: one speed per this much power
 # rpm above the engine's fuel-cut speed (the vehicle file's fuel_cut_rpm): the efficient target
@@ -247,7 +259,7 @@ def plugin_config(design: Design, transmission: str, losses=None) -> dict[str, s
             "upshifts": list(UPSHIFTS), "shift_band": SHIFT_BAND,
             "ool_speeds": list(operating_line(e)), "ool_power_step": OOL_POWER_STEP,
             "ool_rate": OOL_RATE, "w_floor": W_FLOOR, "power_time": POWER_TIME,
-            "hold_time": HOLD_TIME, "speed_band": SPEED_BAND, "engine_damping": ENGINE_DAMPING,
+            "hold_time": HOLD_TIME, "hold_band": HOLD_BAND, "speed_band": SPEED_BAND, "engine_damping": ENGINE_DAMPING,
             "Kleak": leakage_coefficient(hs.Vp, hs.Vm, losses) if losses is not None else 0.0,
             "n2": r.n2, "slip_in_rate": SLIP_IN_RATE, "w_overrun": overrun_speed(e)})
     return {k: _text(v) for k, v in cfg.items()}
