@@ -470,12 +470,14 @@ static mjtNum StrategyAlpha(const Cycle* c, const mjtNum* s, mjtNum w, mjtNum Nt
   return Clip1(demand);
 }
 
-// the efficient strategy's target engine speed: the optimal line at the low-passed power, moving
-// at most ool_rate per second; where the driver asks for no power (power <= 0: coasting, braking)
-// the overrun speed w_overrun, above the fuel cut's, so that the closed throttle burns nothing
+// the efficient strategy's target engine speed: the optimal line at the filtered power (it follows
+// a rising demand at once and a falling one low-passed over power_time), moving at most ool_rate
+// per second; where the driver asks for no power (power <= 0: coasting, braking) the overrun
+// speed w_overrun, above the fuel cut's, so that the closed throttle burns nothing
 static mjtNum WeTarget(const Cycle* c, mjtNum* s, mjtNum power) {
   mjtNum a = c->dt / c->power_time;
-  s[kSPower] += (power - s[kSPower]) * (a < 1 ? a : 1);
+  if (power > s[kSPower]) s[kSPower] = power;
+  else s[kSPower] += (power - s[kSPower]) * (a < 1 ? a : 1);
   mjtNum p = s[kSPower];
   // bisect_left over the powers ool_step (j + 1), j = 0 .. nool - 1
   int lo = 0, hi = c->nool;

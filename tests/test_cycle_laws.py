@@ -219,6 +219,55 @@ def test_the_efficient_band_keeps_the_gear_just_inside_its_edge_and_shifts_just_
     assert (g != 2) == expect_shift
 
 
+def _engine_in(gear: int, w: float, we: float) -> float:
+    """The engine speed gear ``gear`` gives nearest ``we`` at wheel speed ``w`` (Eq. 26, D = 1 - k
+    alpha with alpha in [-1, 1])."""
+    r, hs = DESIGN.ratios("as_built"), DESIGN.hydrostat
+    k = r.K * hs.Vp / hs.Vm
+    c = r.nd * DESIGN.gear_ratios[gear] / r.P1 * w
+    return min(max(we, c / (1.0 + k)), c / (1.0 - k))
+
+
+def test_slowing_down_the_efficient_gear_shifts_down_at_once_each_time_its_stroke_runs_out():
+    """The target held at 1400 rpm (the overrun's) while the wheels slow at about 2 m/s^2 from
+    the speed where the 3rd holds it at alpha = 0: each time the gear's stroke runs out the next
+    gear down takes over at that update, twice within HOLD_TIME (a shift on in the same direction
+    is not held), so the engine never leaves the speed band. The dwell that held every gear
+    HOLD_TIME after a shift kept the 2nd while the engine fell below the band (and, past the
+    neutral margin, declutched)."""
+    laws = Laws()
+    r = DESIGN.ratios("as_built")
+    we = 1400.0 * RPM
+    w0 = we * r.P1 / (r.nd * DESIGN.gear_ratios[2])
+    b = 1.0 + cc.SPEED_BAND
+    gear, shifts = 2, []
+    for i, w in enumerate(np.linspace(w0, 0.4 * w0, 300)):      # 3 s at the control period
+        new = laws.gear(float(w), gear, we)
+        if new != gear:
+            shifts.append((i, new))
+        gear = new
+        # (1e-12: Eq. 26's round-off at the edge)
+        assert we / b <= _engine_in(gear, float(w), we) * (1 + 1e-12), (i, gear)
+    assert [g for _, g in shifts] == [1, 0]
+    assert (shifts[1][0] - shifts[0][0]) * cc.CONTROL_DT < cc.HOLD_TIME
+
+
+def test_after_a_launch_the_efficient_gear_leaves_a_1st_far_above_its_target_at_once():
+    """A launch's lock in 1st at a wheel speed where 1st's least engine speed (alpha = -1) is
+    2834 rpm and the line asks for 2000 rpm (UDDS 408 s, the paper config): the first look shifts
+    into the gear whose alpha holds 2000 rpm nearest its middle. The earlier dwell held 1st for
+    HOLD_TIME whatever the target."""
+    laws = Laws()
+    r, hs = DESIGN.ratios("as_built"), DESIGN.hydrostat
+    k = r.K * hs.Vp / hs.Vm
+    w = 2834.0 * RPM * (1.0 + k) * r.P1 / (r.nd * DESIGN.gear_ratios[0])
+    target = 2000.0 * RPM
+    assert _engine_in(0, w, target) == pytest.approx(2834.0 * RPM, rel=1e-12)
+    alphas = [abs((1.0 - r.nd * Nt * w / (r.P1 * target)) / k) for Nt in DESIGN.gear_ratios]
+    best = min((a, g) for g, a in enumerate(alphas) if a <= 1.0)[1]
+    assert best > 0 and laws.gear(w, 0, target) == best
+
+
 # --- the efficient target where the driver asks for no power -------------------------------------
 
 def test_with_no_power_asked_the_efficient_target_climbs_at_its_rate_to_the_overrun_speed():

@@ -104,26 +104,40 @@ def test_the_shift_rule_is_the_plugins_hysteresis():
             assert mine == laws.next_gear(float(w_hat), gear), (w_hat, gear)
 
 
-def test_the_efficient_gear_choice_is_the_plugins_band_and_dwell():
-    """A target dithering across a gear's edge and leaving the band, fed to the twin's
-    EfficientGear and to the plugin's exported hcvt_cycle_efficient_gear at its period: the
-    same gear at every update (the dwell clock included)."""
-    from tests.test_cycle_strategy import Strategy, _dither, _edge
+def test_the_efficient_gear_choice_is_the_plugins_band_and_hold():
+    """Targets dithering across a gear's edge and leaving the band, crossing between two gears'
+    reach (the hold against a shift back), and a constant target while the wheels slow (shifts
+    on in one direction), fed to the twin's EfficientGear and to the plugin's exported
+    hcvt_cycle_efficient_gear at its period: the same gear at every update (the hold's clock and
+    last direction included)."""
+    from tests.test_cycle_strategy import Strategy, _dither, _edge, _unit_wheel_speed
 
     w, we = _edge()
-    targets = np.r_[_dither(we, 0.04, 1.0, 5.0), _dither(we * 1.3, 0.1, 0.7, 5.0),
-                    np.full(300, we * 0.7)]
-    plugin = Strategy()
-    twin = _Strategy(DesignSet.of([DESIGN]), "cvt", "efficient", CONTROLS, cc.CONTROL_DT)
-    g_p = g_t = 2
-    changes = 0
-    for x in targets:
-        new = plugin.gear(w, g_p, float(x))
-        changes += new != g_p
-        g_p = new
-        g_t = int(twin.efficient_gear(w, np.array([g_t]), np.array([x]), np.array([True]))[0])
-        assert g_t == g_p
-    assert changes >= 1                 # the sequence does shift (and both agree on when)
+    u = 1200.0 * cc.RPM
+    rng = np.random.default_rng(3)
+    n_dither = int(round(10.0 / cc.CONTROL_DT)) + 300
+    scripts = [
+        (np.full(n_dither, w), 2, np.r_[_dither(we, 0.04, 1.0, 5.0), _dither(we * 1.3, 0.1, 0.7, 5.0),
+                                        np.full(300, we * 0.7)]),
+        (np.full(3000, _unit_wheel_speed(u)), 2, rng.uniform(1.55, 2.25, 3000) * u),
+        (np.linspace(w, 0.3 * w, 400), 3, np.full(400, we * 0.6)),
+    ]
+    total = 0
+    for ws, g0, targets in scripts:
+        plugin = Strategy()
+        twin = _Strategy(DesignSet.of([DESIGN]), "cvt", "efficient", CONTROLS, cc.CONTROL_DT)
+        g_p = g_t = g0
+        changes = 0
+        for wk, x in zip(ws, targets):
+            new = plugin.gear(float(wk), g_p, float(x))
+            changes += new != g_p
+            g_p = new
+            g_t = int(twin.efficient_gear(float(wk), np.array([g_t]), np.array([x]),
+                                          np.array([True]))[0])
+            assert g_t == g_p
+        assert changes >= 1             # each sequence does shift (and both agree on when)
+        total += changes
+    assert total >= 6                   # the crossing and the slowing shift more than once
 
 
 def test_the_efficient_target_is_the_plugins_with_and_without_power():

@@ -293,9 +293,11 @@ class _Strategy:
             return self.stock_gear(w, gear, np.broadcast_to(T_wheels, gear.shape), mask)
         if not self.eff:
             return np.where(mask, hysteresis_gear(self.cvt_up, w / self.wo, gear, c.shift_band), gear)
-        # WeTarget: the low-passed power, the line's speed at it, the rate limit
+        # WeTarget: the power filtered (a rise at once, a fall low-passed), the line's speed at
+        # it, the rate limit
         a = min(self.dt / c.power_time, 1.0)
-        self.power = np.where(mask, self.power + (power - self.power) * a, self.power)
+        self.power = np.where(mask, np.where(power > self.power, power,
+                                             self.power + (power - self.power) * a), self.power)
         j = np.minimum(np.searchsorted(self.ool_p, self.power, side="left"), self.ool.size - 1)
         want = np.where(self.power > 0, self.ool[j], c.w_floor)
         if c.w_overrun > 0:              # the driver asks for no power: above the fuel cut

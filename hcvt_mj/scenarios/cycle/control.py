@@ -107,9 +107,9 @@ P_MARGIN = 0.95            # the CVT's torque cap at this x Pmax: room for the w
 #   up or 1 + k = 1.25 down from the middle), and the hydrostat carries the least flow (Eqs.
 #   9-11); where no gear can hold it, one gear towards it.
 #
-# The target follows the power the driver asks for (low-passed over POWER_TIME, so shifts follow
-# the trend), moving at most OOL_RATE per second so the flywheel's inertia does not eat the power.
-# This flat map's optimal line jumps with the power (1100 rpm at 4 kW, 2140 rpm at 10 kW, 1790 rpm
+# The target follows the power the driver asks for (a rise at once, a fall low-passed over
+# POWER_TIME, so shifts follow the trend), moving at most OOL_RATE per second so the flywheel's
+# inertia does not eat the power. This flat map's least-fuel line jumps with the power (1100 rpm at 4 kW, 2140 rpm at 10 kW, 1790 rpm
 # at 15 kW, on the map's own full load), so on the city cycle the target swings across a gear's edge every few seconds. The
 # first rule (shift as soon as alpha cannot hold the target, into the nearest gear that can, at
 # least 3 s in a gear) shifted 161 times on UDDS, each shift declutched for 0.2 s or more, with the
@@ -125,11 +125,19 @@ P_MARGIN = 0.95            # the CVT's torque cap at this x Pmax: room for the w
 # neutral margin and declutched (idling, where a lower gear keeps it on its fuel cut).
 OOL_RATE = 150.0           # rad/s per s
 W_FLOOR = 1100.0 * RPM     # rad/s, the lowest target speed
-POWER_TIME = 1.0           # s, low-pass of the power the driver asks for
+# s, low-pass of a falling power the driver asks for; a rising one is taken at once. With the
+# rise low-passed too, the target lagged each launch's demand: the gear went up into 2nd at 1100
+# rpm on its full load, then the target climbed at OOL_RATE and the flywheel's torque fell to the
+# line (MuJoCo UDDS, paper config: 1.03-1.07 Pmax after six launches, outside validity); taken
+# at once, the UDDS peak is 0.87 Pmax (paper config) and 0.90 Pmax (realistic), and the twin's
+# time short of the demand on UDDS fell from 21 to 8 s (paper) and 58 to 19 s (realistic), for
+# 0.4 % more fuel on the twin (paper config)
+POWER_TIME = 1.0
 HOLD_TIME = 3.0            # s, a shift back waits this long after the last shift (no hunting)
 # the hold's reach: a shift back within HOLD_TIME waits only while the engine is within this share
-# of its target (AN ESTIMATE, no source: on the twin's UDDS, both configs, 0.10 and 0.25 moved
-# the fuel by at most 0.2 % against 0.15)
+# of its target (AN ESTIMATE, no source: on the twin's UDDS, both configs, 0.10, 0.25, 0.3 and no
+# reach at all moved the fuel by at most 0.2 % against 0.15; on MuJoCo's UDDS, paper config, 0.15
+# and no reach burned the same to 0.01 %, both valid)
 HOLD_BAND = 0.15
 SPEED_BAND = 0.05          # the engine within 5 % of the target speed: no shift
 OOL_POWER_STEP = 500.0     # W, the optimal line's table: one speed per this much power
@@ -176,18 +184,46 @@ def stock_upshifts(design: Design, upshift_mps: tuple[float, ...] | None = None)
     return tuple(s / design.vehicle.tire_radius for s in up)
 
 
+# The efficient strategy's operating line: at each power the LOWEST engine speed whose fuel rate
+# is within OOL_FUEL_SHARE of the least (the map's flat valley: the least-fuel speed itself jumps
+# with the power, 1340 rpm at 5 kW, 2200 rpm at 11 kW, 1800 rpm at 13 kW, and each jump costs a
+# shift or the flywheel's energy) and whose torque is at most OOL_RESERVE of the full load there
+# (room for the driver's next demand while the target slews at OOL_RATE; where no speed within the
+# share has it, the least-fuel speed). AN ESTIMATE, no source: on the twin's UDDS the line of
+# least fuel itself burned 5.9 % (paper config) and 4.7 % (realistic) above the bound, this one
+# 4.5 % and 3.7 % (HWFET 1.2 / 0.8 % against 0.6 / 0.3 %); a share of 2 % missed the driver's
+# demand longer (realistic UDDS 72 s against 56 s), a reserve of 0.8 too (realistic HWFET 98 s,
+# none 203 s, against 88 s at 0.7)
+OOL_FUEL_SHARE = 0.01
+OOL_RESERVE = 0.7
+OOL_GRID = 200            # speeds from W_FLOOR to the rated-power speed, as lowest_bsfc_point's
+
+
 @functools.lru_cache(maxsize=8)
 def operating_line(engine) -> tuple[float, ...]:
     """The efficient strategy's target engine speeds (rad/s) for the powers OOL_POWER_STEP,
-    2 OOL_POWER_STEP, ... up to the rated power of ``engine`` (a design's frozen [engine]): the
-    speed of least fuel on its scaled map (``FuelModel.lowest_bsfc_point``), not below
-    :data:`W_FLOOR`. Kept per engine: every CVT cycle model's build asks for it (80 ms)."""
+    2 OOL_POWER_STEP, ... up to the rated power of ``engine`` (a design's frozen [engine]): on
+    :data:`OOL_GRID` speeds from :data:`W_FLOOR` to the rated-power speed, the lowest whose fuel
+    rate on the scaled map is within :data:`OOL_FUEL_SHARE` of the least and whose torque is
+    within :data:`OOL_RESERVE` of the full load (else the least-fuel speed; the rated-power speed
+    where none gives the power). Kept per engine: every CVT cycle model's build asks for it."""
+    import numpy as np
+
     from hcvt_mj.paper.fuel import FuelModel
 
     fuel = FuelModel(engine)
-    return tuple(max(W_FLOOR, fuel.lowest_bsfc_point(OOL_POWER_STEP * k, W_FLOOR,
-                                                     engine.max_power_speed)[0])
-                 for k in range(1, int(engine.max_power / OOL_POWER_STEP) + 1))
+    w = np.linspace(W_FLOOR, engine.max_power_speed, OOL_GRID)
+    full = fuel.full_load(w)
+    out = []
+    for k in range(1, int(engine.max_power / OOL_POWER_STEP) + 1):
+        T = OOL_POWER_STEP * k / w
+        if not np.any(T <= full):
+            out.append(float(engine.max_power_speed))
+            continue
+        rate = np.where(T <= full, fuel.rate(w, T), np.inf)
+        good = np.flatnonzero((rate <= (1.0 + OOL_FUEL_SHARE) * rate.min()) & (T <= OOL_RESERVE * full))
+        out.append(float(w[good[0]] if good.size else w[int(np.argmin(rate))]))
+    return tuple(out)
 
 
 def overrun_speed(engine) -> float:
