@@ -95,7 +95,7 @@ enum {
   aShiftTimeout, aShiftSlipIn, aSyncTime, aClutchMax, aFrontShare, aSigns, aDownBand,
   aP1, aCvtNd, aK, aVpVm, aVm, aWo, aWheelTorqueMax, aUpshifts, aShiftBand, aOolSpeeds,
   aOolStep, aOolRate, aWFloor, aPowerTime, aHoldTime, aSpeedBand, aDamping, aKleak, aN2,
-  aSlipInRate, aFullSpeeds, aFullTorques, aKickRelease, aKickDelay, aWOverrun, aHoldBand, kNumAttr
+  aSlipInRate, aFullSpeeds, aFullTorques, aKickRelease, aKickDelay, aWOverrun, kNumAttr
 };
 static const char* kAttributes[kNumAttr] = {
   "control_dt", "mass", "drag", "rolling", "tire_radius", "gear_ratios", "nd", "max_torque",
@@ -105,7 +105,7 @@ static const char* kAttributes[kNumAttr] = {
   "downshift_band", "P1", "cvt_nd", "K", "Vp_over_Vm", "Vm", "wo", "wheel_torque_max",
   "upshifts", "shift_band", "ool_speeds", "ool_power_step", "ool_rate", "w_floor", "power_time",
   "hold_time", "speed_band", "engine_damping", "Kleak", "n2", "slip_in_rate", "full_load_speeds",
-  "full_load_torques", "kickdown_release", "kickdown_delay", "w_overrun", "hold_band"};
+  "full_load_torques", "kickdown_release", "kickdown_delay", "w_overrun"};
 // What each key must be: unit, required, fallback, lower bound, open (>) or closed (>=), upper
 // bound (exclusive); a list's spec bounds each of its numbers. Every key needs its entry here
 // (a key without one is refused: "has no range"). Where a bound comes from the vehicle file's
@@ -214,9 +214,6 @@ static const HcvtKeySpec kSpecs[kNumAttr] = {
   // the efficient strategy's target with no power asked (the fuel cut's speed + 100 rpm): the
   // rated speed's range
   [aWOverrun] = HCVT_SPEC_ENGINE_SPEED,
-  // the efficient strategy's hold against hunting: a shift back within the dwell waits only while
-  // the engine is within this share of its target, 15 %; 10 is any engine speed
-  [aHoldBand] = {"-", 1, 0.0, 0.0, 0, 10.0},
 };
 
 typedef struct {
@@ -236,7 +233,7 @@ typedef struct {
   mjtNum full_w[kMaxFull], full_T[kMaxFull];   // the full-load curve: speeds (rising), torques
   // CVT
   mjtNum P1, cvt_nd, K, vp_vm, Vm, wo, k, T_wheels_max, shift_band, ool_step, ool_rate, w_floor;
-  mjtNum power_time, hold_time, speed_band, damping, Kleak, n2, slip_in_rate, w_overrun, hold_band;
+  mjtNum power_time, hold_time, speed_band, damping, Kleak, n2, slip_in_rate, w_overrun;
   int nup, nool;
   mjtNum up_hat[kMaxGears], ool[kMaxOol];
 } Cycle;
@@ -412,7 +409,6 @@ static Cycle* Create(const mjModel* m, int instance) {
     bad |= Scalar(m, instance, aN2, &c->n2);
     bad |= Scalar(m, instance, aSlipInRate, &c->slip_in_rate);
     bad |= Scalar(m, instance, aWOverrun, &c->w_overrun);
-    bad |= Scalar(m, instance, aHoldBand, &c->hold_band);
     c->nup = bad ? -1 : List(m, instance, aUpshifts, 1, kMaxGears, c->up_hat);
     c->nool = bad ? -1 : List(m, instance, aOolSpeeds, 1, kMaxOol, c->ool);
     if (bad || c->nup < 0 || c->nool < 0) {
@@ -495,10 +491,10 @@ static mjtNum WeTarget(const Cycle* c, mjtNum* s, mjtNum power) {
 // the efficient strategy's gear for wheel speed w in `gear` with the target engine speed we: keep
 // the gear within the speed band of the target, else the gear whose alpha holds the target
 // nearest its middle, else one gear towards it; a shift back against the last one (hunting:
-// A B A) waits until hold_time after that shift, while the engine stays within hold_band of the
-// target and between 0.9 w_floor and the rated speed. The clock (kSInGear) counts from the last
-// gear change; a shift on in the same direction (a stroke run out as the car speeds up or slows
-// down), the first shift after a launch and an engine farther off than hold_band shift at once.
+// A B A) waits until hold_time after that shift, while the engine stays between 0.9 w_floor and
+// the rated speed. The clock (kSInGear) counts from the last gear change; a shift on in the same
+// direction (a stroke run out as the car speeds up or slows down) and the first shift after a
+// launch go at once.
 static int EfficientGear(const Cycle* c, mjtNum* s, mjtNum w, int gear, mjtNum we) {
   s[kSInGear] += c->dt;
   mjtNum cw = c->cvt_nd * c->gear[gear] / c->P1 * w;
@@ -520,9 +516,9 @@ static int EfficientGear(const Cycle* c, mjtNum* s, mjtNum w, int gear, mjtNum w
     else best = gear - 1 > 0 ? gear - 1 : 0;
   }
   if (best == gear) return gear;
-  mjtNum dir = best > gear ? 1.0 : -1.0, f = 1.0 + c->hold_band;
-  if (dir * s[kSLastDir] < 0 && s[kSInGear] < c->hold_time && we / f <= we_now &&
-      we_now <= we * f && 0.9 * c->w_floor < we_now && we_now < c->w_rated) {
+  mjtNum dir = best > gear ? 1.0 : -1.0;
+  if (dir * s[kSLastDir] < 0 && s[kSInGear] < c->hold_time && 0.9 * c->w_floor < we_now &&
+      we_now < c->w_rated) {
     return gear;
   }
   s[kSInGear] = 0.0;

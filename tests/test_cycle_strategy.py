@@ -107,38 +107,38 @@ def _unit_wheel_speed(u: float) -> float:
     return u * RATIOS.P1 / RATIOS.nd
 
 
-def test_no_shift_back_comes_within_the_dwell_while_the_engine_is_near_its_target():
+def test_no_shift_back_comes_within_the_dwell():
     # a random target every update for 200 s between 1.55 u and 2.25 u (u = 1200 rpm): the 3rd
     # gives 1.2-2.0 u, the 2nd 1.76-2.93 u (Eq. 26, D = 1 -+ k), so the target keeps crossing from
-    # one gear's reach to the other's, and the gear held is always within 15 % (HOLD_BAND) of it:
-    # every shift that reverses the one before it comes at least HOLD_TIME after it (no A B A)
+    # one gear's reach to the other's: every shift reverses the one before it, and each comes at
+    # least HOLD_TIME after it (no A B A)
     u = 1200.0 * cc.RPM
     top_3rd, low_2nd = 1.5 / (1.0 - K), 2.2 / (1.0 + K)            # x u, Eq. 26 at alpha = +-1
-    assert top_3rd * (1.0 + cc.HOLD_BAND) >= 2.25 and low_2nd <= 1.55 * (1.0 + cc.HOLD_BAND)
+    assert 1.55 < low_2nd / (1.0 + cc.SPEED_BAND) and top_3rd * (1.0 + cc.SPEED_BAND) < 2.25
     rng = np.random.default_rng(1)
     gears = np.array(_drive(rng.uniform(1.55, 2.25, 20000) * u, _unit_wheel_speed(u), EDGE_GEAR))
     assert set(gears) == {EDGE_GEAR - 1, EDGE_GEAR}
     at = np.flatnonzero(np.diff(gears))
     assert at.size >= 10                             # the target does move the gear, back and forth
-    assert np.all(np.diff(at) * DT >= cc.HOLD_TIME - DT)   # (each shift here reverses the last)
+    assert np.all(np.diff(at) * DT >= cc.HOLD_TIME - DT)
 
 
-def test_a_shift_back_with_the_engine_far_off_its_target_goes_at_once():
-    # into the 2nd (target 2.2 u: the 3rd reaches 2.0 u), then a target of 1.4 u: the 2nd's least
-    # speed, 1.76 u, is more than 15 % (HOLD_BAND) above it, so the shift back to the 3rd (alpha
-    # -0.29) is not held; at 1.6 u (within the hold band) it waits HOLD_TIME after the first shift
+def test_a_shift_back_waits_for_the_dwell_however_far_off_and_a_shift_on_goes_at_once():
+    # into the 2nd (target 2.2 u: the 3rd reaches 2.0 u) at once (no shift before it), then a
+    # target of 1.4 u: the 2nd's least speed, 1.76 u, is 26 % above it, yet the shift back to the
+    # 3rd waits until HOLD_TIME after the first; a target of 3.5 u instead (beyond the 2nd's 2.93
+    # u) is a shift on, down into the 1st, at once
     u = 1200.0 * cc.RPM
     w = _unit_wheel_speed(u)
-    for second, wait in ((1.4, 0.0), (1.6, cc.HOLD_TIME)):
+    for second, to, wait in ((1.4, EDGE_GEAR, cc.HOLD_TIME), (3.5, EDGE_GEAR - 2, 0.0)):
         s = Strategy()
-        assert s.gear(w, EDGE_GEAR, 2.2 * u) == EDGE_GEAR - 1       # at once: no shift before it
-        assert 1.76 * u / (second * u) > 1.0 + cc.SPEED_BAND
-        gears = []
-        for _ in range(600):
-            gears.append(s.gear(w, EDGE_GEAR - 1, second * u) if not gears or
-                         gears[-1] == EDGE_GEAR - 1 else s.gear(w, gears[-1], second * u))
-        back = gears.index(EDGE_GEAR)
-        assert (back + 1) * DT == pytest.approx(max(wait, DT), abs=1.5 * DT)
+        assert s.gear(w, EDGE_GEAR, 2.2 * u) == EDGE_GEAR - 1
+        assert abs(alpha_for(w, DESIGN.gear_ratios[to], second * u)) < 1.0
+        gear, n = EDGE_GEAR - 1, 0
+        while gear == EDGE_GEAR - 1 and n < 600:
+            gear, n = s.gear(w, gear, second * u), n + 1
+        assert gear == to
+        assert n * DT == pytest.approx(max(wait, DT), abs=1.5 * DT)
 
 
 def test_the_hook_refuses_the_stock_truck_and_a_gear_out_of_range():

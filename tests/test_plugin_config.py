@@ -272,8 +272,7 @@ CYCLE_BOUNDS = {
     "engine_damping": (0.0, False, 2000.0), "Kleak": (0.0, False, 1e-3), "n2": (0.005, False, 200.0),
     "slip_in_rate": (0.0, True, 1e7), "full_load_speeds": (0.0, False, 21000.0),
     "full_load_torques": (0.0, True, 3.4e4), "kickdown_release": (0.0, False, 1.0 + 1e-12),
-    "kickdown_delay": (0.0, False, 100.0), "w_overrun": (3.0, False, 21000.0),
-    "hold_band": (0.0, False, 10.0)}
+    "kickdown_delay": (0.0, False, 100.0), "w_overrun": (3.0, False, 21000.0)}
 
 
 def _outside(bounds: dict) -> list[tuple[str, str, str]]:

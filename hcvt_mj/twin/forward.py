@@ -93,8 +93,7 @@ class Controls:
     speeds and downshift band (rad/s), its kick-down's release share (-) and delay (s; the
     defaults: no kick-down); the CVT's Eq. 44 upshifts (w / wo) and band; the efficient
     strategy's operating line (rad/s at ool_power_step, 2 ool_power_step, ... W), its rate (rad/s
-    per s), floor (rad/s), power filter (s), hold against a shift back (s) and its reach (-, a
-    share of the target), speed band (-), its target where the driver asks for no power (rad/s;
+    per s), floor (rad/s), power filter (s), hold against a shift back (s), speed band (-), its target where the driver asks for no power (rad/s;
     0: the floor's); the CVT's torque cap (x Pmax)."""
 
     preview: float
@@ -116,7 +115,6 @@ class Controls:
     w_floor: float
     power_time: float
     hold_time: float
-    hold_band: float
     speed_band: float
     p_margin: float
     kickdown_release: float = 1.0
@@ -365,7 +363,7 @@ class _Strategy:
         """The plugin's EfficientGear at wheel speed ``w`` with the target engine speeds ``we``
         where ``mask``: keep the gear within the speed band, else the gear whose alpha holds the
         target nearest its middle, else one gear towards it; a shift back against the last one
-        waits for the hold time after it while the engine is within the hold band."""
+        waits for the hold time after it."""
         c = self.c
         self.in_gear = np.where(mask, self.in_gear + self.dt, self.in_gear)
         cw = self.cvt_nd * self.Nt[gear] / self.P1 * w
@@ -381,9 +379,8 @@ class _Strategy:
         step_g = np.where(we_now > we, np.minimum(gear + 1, G - 1), np.maximum(gear - 1, 0))
         new = np.where(np.isfinite(score.min(axis=0)), best, step_g)
         d = np.sign(new - gear).astype(float)
-        f = 1.0 + c.hold_band
-        hold = ((d * self.last_dir < 0) & (self.in_gear < c.hold_time) & (we / f <= we_now)
-                & (we_now <= we * f) & (0.9 * c.w_floor < we_now) & (we_now < self.w_rated))
+        hold = ((d * self.last_dir < 0) & (self.in_gear < c.hold_time)
+                & (0.9 * c.w_floor < we_now) & (we_now < self.w_rated))
         change = out & (new != gear) & ~hold
         self.in_gear = np.where(change, 0.0, self.in_gear)
         self.last_dir = np.where(change, d, self.last_dir)

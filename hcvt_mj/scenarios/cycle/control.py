@@ -99,9 +99,13 @@ P_MARGIN = 0.95            # the CVT's torque cap at this x Pmax: room for the w
 # * keep the present gear while we_g is within SPEED_BAND b of the target,
 #   we_target / (1 + b) <= we_g <= (1 + b) we_target;
 # * a shift back against the last one (A B A, hunting) waits until HOLD_TIME after that shift,
-#   while we_g stays within HOLD_BAND of the target and between 0.9 x W_FLOOR and the rated-power
-#   speed; a shift on in the same direction (the stroke run out as the car keeps speeding up or
-#   slowing down), the first after a launch, or one with the engine farther off goes at once;
+#   while we_g stays between 0.9 x W_FLOOR and the rated-power speed, however far from the target;
+#   a shift on in the same direction (the stroke run out as the car keeps speeding up or slowing
+#   down) or the first after a launch goes at once. A reach (a shift back at once where we_g is
+#   more than 15 % off the target) burned more on MuJoCo's realistic car (UDDS 1.0745 against
+#   1.0728 L, HWFET 1.3453 against 1.3392 L; the paper config's UDDS the same to 0.01 %), and
+#   before the power filter's rise was taken at once it let a 2nd -> 1st follow each launch's
+#   1st -> 2nd within 0.6 s (the line at 1.04 Pmax, paper config);
 # * else shift into the gear whose alpha holds the target nearest its middle (the least |alpha|):
 #   from there the target can move by the most before the next shift (a factor 1 / (1 - k) = 1.33
 #   up or 1 + k = 1.25 down from the middle), and the hydrostat carries the least flow (Eqs.
@@ -118,7 +122,7 @@ P_MARGIN = 0.95            # the CVT's torque cap at this x Pmax: room for the w
 # at 6 kW; 3.1 % at 20 kW; tests/test_cycle_strategy.py), the price of not
 # shifting. So a target that wanders by less than b around a gear's edge never shifts, one that
 # leaves the band shifts once into the middle gear, and no shift back comes within HOLD_TIME of
-# the last one while the engine is within HOLD_BAND of its target. The earlier rule held every
+# the last one. The earlier rule held every
 # gear HOLD_TIME whatever the target, its clock restarted at each look out of the band: after a
 # launch the car kept 1st to 2834 rpm (paper config, UDDS 408 s) where the line asked about 2000,
 # and slowing down it kept a gear whose stroke had run out until the engine fell below the
@@ -134,11 +138,6 @@ W_FLOOR = 1100.0 * RPM     # rad/s, the lowest target speed
 # 0.4 % more fuel on the twin (paper config)
 POWER_TIME = 1.0
 HOLD_TIME = 3.0            # s, a shift back waits this long after the last shift (no hunting)
-# the hold's reach: a shift back within HOLD_TIME waits only while the engine is within this share
-# of its target (AN ESTIMATE, no source: on the twin's UDDS, both configs, 0.10, 0.25, 0.3 and no
-# reach at all moved the fuel by at most 0.2 % against 0.15; on MuJoCo's UDDS, paper config, 0.15
-# and no reach burned the same to 0.01 %, both valid)
-HOLD_BAND = 0.15
 SPEED_BAND = 0.05          # the engine within 5 % of the target speed: no shift
 OOL_POWER_STEP = 500.0     # W, the optimal line's table: one speed per this much power
 # rpm above the engine's fuel-cut speed (the vehicle file's fuel_cut_rpm): the efficient target
@@ -295,7 +294,7 @@ def plugin_config(design: Design, transmission: str, losses=None) -> dict[str, s
             "upshifts": list(UPSHIFTS), "shift_band": SHIFT_BAND,
             "ool_speeds": list(operating_line(e)), "ool_power_step": OOL_POWER_STEP,
             "ool_rate": OOL_RATE, "w_floor": W_FLOOR, "power_time": POWER_TIME,
-            "hold_time": HOLD_TIME, "hold_band": HOLD_BAND, "speed_band": SPEED_BAND, "engine_damping": ENGINE_DAMPING,
+            "hold_time": HOLD_TIME, "speed_band": SPEED_BAND, "engine_damping": ENGINE_DAMPING,
             "Kleak": leakage_coefficient(hs.Vp, hs.Vm, losses) if losses is not None else 0.0,
             "n2": r.n2, "slip_in_rate": SLIP_IN_RATE, "w_overrun": overrun_speed(e)})
     return {k: _text(v) for k, v in cfg.items()}
