@@ -185,14 +185,15 @@ def stock_upshifts(design: Design, upshift_mps: tuple[float, ...] | None = None)
 
 # The efficient strategy's operating line: at each power the LOWEST engine speed whose fuel rate
 # is within OOL_FUEL_SHARE of the least (the map's flat valley: the least-fuel speed itself jumps
-# with the power, 1340 rpm at 5 kW, 2200 rpm at 11 kW, 1800 rpm at 13 kW, and each jump costs a
+# with the power, 1340 rpm at 4.5 kW, 2200 at 10.5 kW, 1800 at 12.5 kW, and each jump costs a
 # shift or the flywheel's energy) and whose torque is at most OOL_RESERVE of the full load there
 # (room for the driver's next demand while the target slews at OOL_RATE; where no speed within the
-# share has it, the least-fuel speed). AN ESTIMATE, no source: on the twin's UDDS the line of
-# least fuel itself burned 5.9 % (paper config) and 4.7 % (realistic) above the bound, this one
-# 4.5 % and 3.7 % (HWFET 1.2 / 0.8 % against 0.6 / 0.3 %); a share of 2 % missed the driver's
-# demand longer (realistic UDDS 72 s against 56 s), a reserve of 0.8 too (realistic HWFET 98 s,
-# none 203 s, against 88 s at 0.7)
+# share has it, the least-fuel speed). AN ESTIMATE, no source: on the twin's UDDS, with the power
+# filter's rise still low-passed (POWER_TIME below), the line of least fuel itself burned 5.9 %
+# (paper config) and 4.7 % (realistic) above the bound, this one 4.5 % and 3.7 % (HWFET 1.2 / 0.8 %
+# against 0.6 / 0.3 %); a share of 2 % missed the driver's demand longer (realistic UDDS 72 s
+# against 56 s), a reserve of 0.8 too (realistic HWFET 98 s, none 203 s, against 88 s at 0.7).
+# On MuJoCo, with the filter below: UDDS 8.0 -> 6.9 % (paper) and 7.6 -> 6.6 % (realistic)
 OOL_FUEL_SHARE = 0.01
 OOL_RESERVE = 0.7
 OOL_GRID = 200            # speeds from W_FLOOR to the rated-power speed, as lowest_bsfc_point's
