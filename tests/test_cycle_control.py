@@ -113,3 +113,20 @@ def test_on_the_rigid_line_the_efficient_strategy_keeps_the_line_within_pmax():
     34.6 MPa; the bound below is the paper's design rule itself (|P| <= Pmax), no margin."""
     r = run_cycle(load_cycle("udds").segment(0.0, 200.0), "cvt", "efficient", "paper", DESIGN)
     assert np.max(np.abs(r.columns["P"])) <= DESIGN.hydrostat.Pmax
+
+
+def test_the_efficient_cvt_slips_in_under_braking_and_locks_rather_than_declutching():
+    """UDDS 0-60 s, efficient strategy, ideal parts: each shift whose slip-in begins while the
+    driver brakes (force <= 0) ends locked in drive (BrakingSlipIn: the closed throttle on its
+    fuel cut), not in neutral, where the engine would idle until the driver asks for power (the
+    rule before it declutched every one of them)."""
+    r = run_cycle(load_cycle("udds").segment(0.0, 60.0), "cvt", "efficient", "paper", DESIGN)
+    state, F = r.columns["state"], r.columns["F"]
+    launch, drive, shift = (cc.STATES.index(s) for s in ("launch", "drive", "shift"))
+    starts = np.flatnonzero((state[:-1] == shift) & (state[1:] == launch) & (F[1:] <= 0.0)) + 1
+    assert starts.size >= 2                          # 36.8 s and 52.3 s, slowing for the stops
+    for i in starts:
+        j = i
+        while j < state.size and state[j] == launch:
+            j += 1
+        assert j < state.size and state[j] == drive, r.columns["t"][i]
