@@ -381,3 +381,29 @@ def test_the_controllers_full_load_is_the_fuel_models(transmission):
         assert laws.full_load(rpm * RPM) == pytest.approx(float(FUEL.full_load(rpm * RPM)),
                                                           rel=1e-12)
     assert laws.full_load(1211.0 * RPM) == pytest.approx(57.2, abs=0.1)   # the map's, not 183 N m
+
+
+def test_the_efficient_filter_takes_a_rising_power_at_once_and_a_falling_one_over_power_time():
+    """From the overrun speed, one update at 10 kW moves the target a full rate step toward the
+    line's speed for 10 kW (the rise taken at once: low-passed, the filter would ask for the
+    line's speed at 100 W, the floor); then 4 kW asked: the filter falls by (10 - 4) kW x
+    CONTROL_DT / POWER_TIME per update, so the target heads for the line's speed at 9.94 kW."""
+    laws = Laws()
+    step = cc.OOL_RATE * cc.CONTROL_DT
+    w_o = cc.overrun_speed(ENGINE)
+    while laws.we_target(0.0) != w_o:
+        pass
+    ool = cc.operating_line(ENGINE)
+
+    def line(p):                      # the table's speed at power p (its bisect_left)
+        return ool[min(int(math.ceil(p / cc.OOL_POWER_STEP)) - 1, len(ool) - 1)]
+
+    want = line(10e3)
+    assert abs(want - w_o) > step
+    t1 = laws.we_target(10e3)
+    # (relative 1e-12: one sum's round-off in the plugin's arithmetic)
+    assert t1 == pytest.approx(w_o + math.copysign(step, want - w_o), rel=1e-12)
+    p = 10e3 + (4e3 - 10e3) * cc.CONTROL_DT / cc.POWER_TIME
+    want = line(p)
+    t2 = laws.we_target(4e3)
+    assert t2 == pytest.approx(t1 + max(-step, min(step, want - t1)), rel=1e-12)
