@@ -219,6 +219,55 @@ def test_the_efficient_band_keeps_the_gear_just_inside_its_edge_and_shifts_just_
     assert (g != 2) == expect_shift
 
 
+def _engine_in(gear: int, w: float, we: float) -> float:
+    """The engine speed gear ``gear`` gives nearest ``we`` at wheel speed ``w`` (Eq. 26, D = 1 - k
+    alpha with alpha in [-1, 1])."""
+    r, hs = DESIGN.ratios("as_built"), DESIGN.hydrostat
+    k = r.K * hs.Vp / hs.Vm
+    c = r.nd * DESIGN.gear_ratios[gear] / r.P1 * w
+    return min(max(we, c / (1.0 + k)), c / (1.0 - k))
+
+
+def test_slowing_down_the_efficient_gear_shifts_down_at_once_each_time_its_stroke_runs_out():
+    """The target held at 1400 rpm (the overrun's) while the wheels slow at about 2 m/s^2 from
+    the speed where the 3rd holds it at alpha = 0: each time the gear's stroke runs out the next
+    gear down takes over at that update, twice within HOLD_TIME (a shift on in the same direction
+    is not held), so the engine never leaves the speed band. The dwell that held every gear
+    HOLD_TIME after a shift kept the 2nd while the engine fell below the band (and, past the
+    neutral margin, declutched)."""
+    laws = Laws()
+    r = DESIGN.ratios("as_built")
+    we = 1400.0 * RPM
+    w0 = we * r.P1 / (r.nd * DESIGN.gear_ratios[2])
+    b = 1.0 + cc.SPEED_BAND
+    gear, shifts = 2, []
+    for i, w in enumerate(np.linspace(w0, 0.4 * w0, 300)):      # 3 s at the control period
+        new = laws.gear(float(w), gear, we)
+        if new != gear:
+            shifts.append((i, new))
+        gear = new
+        # (1e-12: Eq. 26's round-off at the edge)
+        assert we / b <= _engine_in(gear, float(w), we) * (1 + 1e-12), (i, gear)
+    assert [g for _, g in shifts] == [1, 0]
+    assert (shifts[1][0] - shifts[0][0]) * cc.CONTROL_DT < cc.HOLD_TIME
+
+
+def test_after_a_launch_the_efficient_gear_leaves_a_1st_far_above_its_target_at_once():
+    """A launch's lock in 1st at a wheel speed where 1st's least engine speed (alpha = -1) is
+    2834 rpm and the line asks for 2000 rpm (UDDS 408 s, the paper config): the first look shifts
+    into the gear whose alpha holds 2000 rpm nearest its middle. The earlier dwell held 1st for
+    HOLD_TIME whatever the target."""
+    laws = Laws()
+    r, hs = DESIGN.ratios("as_built"), DESIGN.hydrostat
+    k = r.K * hs.Vp / hs.Vm
+    w = 2834.0 * RPM * (1.0 + k) * r.P1 / (r.nd * DESIGN.gear_ratios[0])
+    target = 2000.0 * RPM
+    assert _engine_in(0, w, target) == pytest.approx(2834.0 * RPM, rel=1e-12)
+    alphas = [abs((1.0 - r.nd * Nt * w / (r.P1 * target)) / k) for Nt in DESIGN.gear_ratios]
+    best = min((a, g) for g, a in enumerate(alphas) if a <= 1.0)[1]
+    assert best > 0 and laws.gear(w, 0, target) == best
+
+
 # --- the efficient target where the driver asks for no power -------------------------------------
 
 def test_with_no_power_asked_the_efficient_target_climbs_at_its_rate_to_the_overrun_speed():
@@ -332,3 +381,29 @@ def test_the_controllers_full_load_is_the_fuel_models(transmission):
         assert laws.full_load(rpm * RPM) == pytest.approx(float(FUEL.full_load(rpm * RPM)),
                                                           rel=1e-12)
     assert laws.full_load(1211.0 * RPM) == pytest.approx(57.2, abs=0.1)   # the map's, not 183 N m
+
+
+def test_the_efficient_filter_takes_a_rising_power_at_once_and_a_falling_one_over_power_time():
+    """From the overrun speed, one update at 10 kW moves the target a full rate step toward the
+    line's speed for 10 kW (the rise taken at once: low-passed, the filter would ask for the
+    line's speed at 100 W, the floor); then 4 kW asked: the filter falls by (10 - 4) kW x
+    CONTROL_DT / POWER_TIME per update, so the target heads for the line's speed at 9.94 kW."""
+    laws = Laws()
+    step = cc.OOL_RATE * cc.CONTROL_DT
+    w_o = cc.overrun_speed(ENGINE)
+    while laws.we_target(0.0) != w_o:
+        pass
+    ool = cc.operating_line(ENGINE)
+
+    def line(p):                      # the table's speed at power p (its bisect_left)
+        return ool[min(int(math.ceil(p / cc.OOL_POWER_STEP)) - 1, len(ool) - 1)]
+
+    want = line(10e3)
+    assert abs(want - w_o) > step
+    t1 = laws.we_target(10e3)
+    # (relative 1e-12: one sum's round-off in the plugin's arithmetic)
+    assert t1 == pytest.approx(w_o + math.copysign(step, want - w_o), rel=1e-12)
+    p = 10e3 + (4e3 - 10e3) * cc.CONTROL_DT / cc.POWER_TIME
+    want = line(p)
+    t2 = laws.we_target(4e3)
+    assert t2 == pytest.approx(t1 + max(-step, min(step, want - t1)), rel=1e-12)

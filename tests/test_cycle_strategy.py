@@ -30,8 +30,8 @@ _gear.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int, ctypes.c_doubl
 
 
 class Strategy:
-    """The plugin's efficient gear choice on a fresh model and data (its dwell clock at 0: as
-    just shifted), the target speed given at each update."""
+    """The plugin's efficient gear choice on a fresh model and data (no shift yet, so no shift
+    back to hold), the target speed given at each update."""
 
     def __init__(self) -> None:
         self.model = build_cycle_model(DESIGN, "cvt")
@@ -92,25 +92,53 @@ def test_without_the_band_the_same_dither_shifts_once_into_the_middle_gear(monke
         assert abs(alpha_for(w, new, target)) < 1.0
 
 
-def test_a_target_that_leaves_the_band_shifts_once_into_the_middle_gear():
-    # the target 10 % below the edge (outside the band) from the start: one shift, into the gear
-    # of least |alpha|, after the dwell (the strategy starts just shifted), and no other
+def test_a_target_that_leaves_the_band_shifts_at_once_into_the_middle_gear():
+    # the target 10 % below the edge (outside the band) from the start: one shift, at the first
+    # update (no shift before it to hunt against), into the gear of least |alpha|, and no other
     w, we = _edge()
     gears = _drive(np.full(6000, 0.9 * we), w, EDGE_GEAR)
-    at = np.flatnonzero(np.diff(gears))
-    assert at.size == 1 and at[0] * DT == pytest.approx(cc.HOLD_TIME, abs=2 * DT)
     alphas = [abs(alpha_for(w, r, 0.9 * we)) for r in DESIGN.gear_ratios]
-    assert gears[-1] == min((a, g) for g, a in enumerate(alphas) if a <= 1.0)[1]
+    best = min((a, g) for g, a in enumerate(alphas) if a <= 1.0)[1]
+    assert best != EDGE_GEAR and set(gears) == {best}
 
 
-def test_no_two_shifts_come_closer_than_the_dwell_whatever_the_target():
-    # a random target every update for 200 s: the dwell bounds the shifts at one per HOLD_TIME
+def _unit_wheel_speed(u: float) -> float:
+    """The wheel speed at which gear Nt at alpha = 0 turns the engine at Nt u (Eq. 26, D = 1)."""
+    return u * RATIOS.P1 / RATIOS.nd
+
+
+def test_no_shift_back_comes_within_the_dwell():
+    # a random target every update for 200 s between 1.55 u and 2.25 u (u = 1200 rpm): the 3rd
+    # gives 1.2-2.0 u, the 2nd 1.76-2.93 u (Eq. 26, D = 1 -+ k), so the target keeps crossing from
+    # one gear's reach to the other's: every shift reverses the one before it, and each comes at
+    # least HOLD_TIME after it (no A B A)
+    u = 1200.0 * cc.RPM
+    top_3rd, low_2nd = 1.5 / (1.0 - K), 2.2 / (1.0 + K)            # x u, Eq. 26 at alpha = +-1
+    assert 1.55 < low_2nd / (1.0 + cc.SPEED_BAND) and top_3rd * (1.0 + cc.SPEED_BAND) < 2.25
     rng = np.random.default_rng(1)
-    w, _ = _edge()
-    gears = np.array(_drive(rng.uniform(1200.0, 4000.0, 20000) * cc.RPM, w, EDGE_GEAR))
+    gears = np.array(_drive(rng.uniform(1.55, 2.25, 20000) * u, _unit_wheel_speed(u), EDGE_GEAR))
+    assert set(gears) == {EDGE_GEAR - 1, EDGE_GEAR}
     at = np.flatnonzero(np.diff(gears))
-    assert at.size >= 2                              # the target does move the gear
+    assert at.size >= 10                             # the target does move the gear, back and forth
     assert np.all(np.diff(at) * DT >= cc.HOLD_TIME - DT)
+
+
+def test_a_shift_back_waits_for_the_dwell_however_far_off_and_a_shift_on_goes_at_once():
+    # into the 2nd (target 2.2 u: the 3rd reaches 2.0 u) at once (no shift before it), then a
+    # target of 1.4 u: the 2nd's least speed, 1.76 u, is 26 % above it, yet the shift back to the
+    # 3rd waits until HOLD_TIME after the first; a target of 3.5 u instead (beyond the 2nd's 2.93
+    # u) is a shift on, down into the 1st, at once
+    u = 1200.0 * cc.RPM
+    w = _unit_wheel_speed(u)
+    for second, to, wait in ((1.4, EDGE_GEAR, cc.HOLD_TIME), (3.5, EDGE_GEAR - 2, 0.0)):
+        s = Strategy()
+        assert s.gear(w, EDGE_GEAR, 2.2 * u) == EDGE_GEAR - 1
+        assert abs(alpha_for(w, DESIGN.gear_ratios[to], second * u)) < 1.0
+        gear, n = EDGE_GEAR - 1, 0
+        while gear == EDGE_GEAR - 1 and n < 600:
+            gear, n = s.gear(w, gear, second * u), n + 1
+        assert gear == to
+        assert n * DT == pytest.approx(max(wait, DT), abs=1.5 * DT)
 
 
 def test_the_hook_refuses_the_stock_truck_and_a_gear_out_of_range():
