@@ -250,20 +250,19 @@ def test_hcvt_sweep_model_quasistatic_ranks_the_fuel_sweep_s_designs(tmp_path, c
 
 def test_the_stock_truck_shifts_up_at_the_schedule_s_speeds():
     """A slow ramp to 90 km/h: each upshift comes at the first step whose start's speed (the
-    decision's; the mean of the two midpoints around it, the speed linear in a step) reaches the
-    manual driver's upshift speed (the vehicle file's, Design.upshift_speeds)."""
+    decision's, the series' v_start: the car's own, which loses speed in each shift's gap)
+    reaches the manual driver's upshift speed (the vehicle file's, Design.upshift_speeds)."""
     a = 0.2                                             # m/s^2
     ramp = Cycle("ramp", np.array([0.0, 2.0, 2.0 + 25.0 / a]), np.array([0.0, 0.0, 25.0]), "test")
     r = run_twin(ramp, [DESIGN], "stock", "paper", "paper", series=True)
     s = r.series
-    g, v = s["gear"][:, 0].astype(int), s["v"][:, 0]
-    start = 0.5 * (v[1:] + v[:-1])                     # the speed at the start of steps 1, 2, ...
+    g, start = s["gear"][:, 0].astype(int), s["v_start"][:, 0]
     ups = DESIGN.upshift_speeds
     assert ups is not None and len(ups) == len(DESIGN.gear_ratios) - 1 and ups[-1] < 25.0
     for k, mps in enumerate(ups):
         first = int(np.argmax(g >= k + 1))
         assert g[first] == k + 1
-        assert start[first - 1] >= mps > start[first - 2], (k, start[first - 2:first])
+        assert start[first] >= mps > start[first - 1], (k, start[first - 1:first + 1])
 
 
 def test_the_stock_kick_down_is_the_plugins():
@@ -336,3 +335,87 @@ def test_the_twin_s_trace_verdict_is_the_mujoco_drive_s_rule_on_its_own_speed():
     r = run_twin(udds, [DESIGN], "cvt", "efficient", "realistic")
     assert r.missed_s[0] > 2.0
     assert "trace_missed" not in {f.name for f in verdict(r, DESIGN, cycle=udds).flags}
+
+
+def test_the_drivers_mass_is_the_plugins():
+    """The twin's driver_mass against the plugin's exported hcvt_cycle_effective_mass (ctypes,
+    through tests/test_cycle_laws.py's Laws): declutched the car and its wheels alone, locked
+    plus the flywheel through the overall ratio of each gear and stroke (Eq. 26)."""
+    from hcvt_mj.quasistatic.demand import effective_mass
+    from hcvt_mj.scenarios.cycle.drive import run_cycle
+    from hcvt_mj.scenarios.cycle.model import build_cycle_model
+    from hcvt_mj.twin.forward import driver_mass
+    from tests.test_cycle_laws import Laws
+
+    # an armed run's data (the plugin takes the car's masses from the model when it arms)
+    model, seen = build_cycle_model(DESIGN, "cvt"), {}
+    run_cycle(load_cycle("udds").segment(0.0, 2.0), "cvt", "paper", "paper", DESIGN, model=model,
+              observer=lambda t, data: seen.setdefault("data", data))
+    LAWS = Laws(model=model, data=seen["data"])
+    ds = DesignSet.of([DESIGN])
+    st = _Strategy(ds, "cvt", "paper", CONTROLS, 0.1)
+    m_eff, Je, R = effective_mass(DESIGN), DESIGN.engine.inertia, DESIGN.vehicle.tire_radius
+    base = LAWS.effective_mass(False, 0)
+    # relative 2e-4: the plugin's car and wheels are the model's mass matrix (the wheels'
+    # diagonal carries the parts turning with them: 0.12 kg more in 1390 on the paper's truck),
+    # the twin's the vehicle file's mass and wheel inertia
+    assert float(driver_mass(m_eff, Je, R, False, 9.0)) == pytest.approx(base, rel=2e-4)
+    for g in range(len(DESIGN.gear_ratios)):
+        for alpha in (-1.0, 0.0, 0.7):
+            ratio = float(st.ratio(np.array([alpha]), np.array([g]))[0])
+            twin = float(driver_mass(m_eff, Je, R, True, ratio)) - m_eff
+            plugin = LAWS.effective_mass(True, g, alpha) - base
+            # relative 0.05: the plugin's Je is M's diagonal at the engine, its own inertia plus
+            # the declutched parts on its shaft (tests/test_cycle_laws.py's bound); the twin's the
+            # vehicle file's engine inertia
+            assert twin == pytest.approx(plugin, rel=0.05), (g, alpha)
+
+
+def test_the_gaps_rev_matching_is_the_plugins_law_integrated():
+    """_rev_match's closed form against the plugin's kShift law (J dwe/dt = J (target - we) /
+    SYNC_TIME within [-Tm, the full load]) integrated by explicit Euler at 1e-5 s: from far above
+    the target (an upshift: at -Tm, then exponential), near it, and far below it (a downshift at
+    the full load), over one and several twin steps."""
+    from hcvt_mj.twin.forward import _rev_match
+
+    e = DESIGN.engine
+    Je, tau = e.inertia, cc.SYNC_TIME
+    Tm = e.motoring_mep * e.displacement / (4.0 * np.pi)
+    Tf = 150.0                                      # N m, a full load held over the step
+    down, up = Tm / Je, Tf / Je
+    for x0 in (200.0, 30.0, 2.0, -5.0, -40.0, -300.0):
+        for h in (0.1, 0.3):
+            x, k = x0, 1e-5
+            for _ in range(int(round(h / k))):
+                x += k * min(max(-x / tau, -down), up)
+            # absolute 1e-3 rad/s: explicit Euler's error at 1e-5 s over 0.3 s (first order,
+            # k / tau = 1e-4 of the exponential's change, at most 0.03 rad/s x 0.03)
+            assert float(_rev_match(np.array([x0]), h, tau, down, up)[0]) == pytest.approx(x, abs=1e-3), (x0, h)
+
+
+def test_a_shift_is_declutched_for_the_plugins_gap():
+    """The stock truck's upshifts on a brisk ramp: each shift leaves drive for the gap (the
+    plugin's kShift, SHIFT_SLIP_IN at least), no drive force in it (the car's speed falls), the
+    engine slowing toward the new gear's speed at most at the motoring torque over its inertia,
+    then slips the new gear in."""
+    from hcvt_mj.twin.forward import LAUNCH, SHIFT
+
+    ramp = Cycle("ramp", np.array([0.0, 2.0, 42.0, 52.0]), np.array([0.0, 0.0, 27.0, 27.0]), "test")
+    r = run_twin(ramp, [DESIGN], "stock", "paper", "paper", series=True)
+    s = r.series
+    st, v, we = s["state"][:, 0].astype(int), s["v_start"][:, 0], s["we"][:, 0]
+    g = s["gear"][:, 0].astype(int)
+    h = float(s["t"][1, 0] - s["t"][0, 0])
+    e = DESIGN.engine
+    Tm = e.motoring_mep * e.displacement / (4.0 * np.pi)
+    starts = np.flatnonzero((st[1:] == SHIFT) & (st[:-1] == DRIVE)) + 1
+    ups = [k for k in starts if g[k] > g[k - 1]]
+    assert len(ups) >= len(DESIGN.gear_ratios) - 1            # every upshift (and a kick-down)
+    for k in starts:
+        n = int(np.argmax(st[k:] != SHIFT))
+        assert n * h >= cc.SHIFT_SLIP_IN - 1e-9 and st[k + n] in (LAUNCH, DRIVE)
+        assert np.all(np.diff(v[k:k + n + 1]) < 0.0)         # coasting: no drive force
+        # the rev-matching's torque: at least -Tm (1e-9 N m: the closed form's round-off)
+        assert np.all(s["Te"][k:k + n, 0] >= -Tm - 1e-9)
+        if k in ups:
+            assert we[k + n - 1] < we[k - 1]                # the engine slowed

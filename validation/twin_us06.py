@@ -36,9 +36,11 @@ from hcvt_mj.paper.cycles import load_cycle
 from hcvt_mj.paper.params import default_design
 
 DRIVES = {"stock_paper": ("stock", "paper", "paper"),
-          "efficient_realistic": ("cvt", "efficient", "realistic"),
+          "stock_realistic": ("stock", "paper", "realistic"),
+          "cvt_paper_paper": ("cvt", "paper", "paper"),
+          "cvt_paper_realistic": ("cvt", "paper", "realistic"),
           "efficient_paper": ("cvt", "efficient", "paper"),
-          "cvt_paper_realistic": ("cvt", "paper", "realistic")}
+          "efficient_realistic": ("cvt", "efficient", "realistic")}
 BEHIND_KMH = 2.0        # km/h below the schedule: about the EPA band's half width (2 mph, 3.2 km/h)
 CATCH_UP_S = 10.0       # s: the driver's integral (DRIVER_KI) settles in a few preview times (0.6 s)
 CLASSES = ("mujoco behind", "twin behind", "catching up", "gear differs", "clutch / shift",

@@ -75,8 +75,8 @@ STRATEGIES = ("manual", "paper", "efficient", "optimal")   # the stock truck's; 
                                                            # either car's bound feed-forward
 TRANSMISSIONS = ("cvt", "stock")
 CONFIGS = ("paper", "realistic")
-# the powertrain's states, indices of hcvt_mj.scenarios.cycle.control.STATES (no "shift": instantaneous)
-STOP, LAUNCH, DRIVE, NEUTRAL = 0, 1, 2, 4
+# the powertrain's states, indices of hcvt_mj.scenarios.cycle.control.STATES
+STOP, LAUNCH, DRIVE, SHIFT, NEUTRAL = 0, 1, 2, 3, 4
 CHUNK = 16            # designs per block of the vectorised drive line (arrays of CHUNK x steps:
                       # 16 ran 1.5 x faster than 64 and 256 on UDDS, the arrays nearer the cache)
 LINE_ITERATIONS = 4   # the leaking line's fixed point (lossy_shafts_from_wheel): 4 against its
@@ -94,7 +94,11 @@ class Controls:
     defaults: no kick-down); the CVT's Eq. 44 upshifts (w / wo) and band; the efficient
     strategy's operating line (rad/s at ool_power_step, 2 ool_power_step, ... W), its rate (rad/s
     per s), floor (rad/s), power filter (s), dwell (s) and speed band (-), its target where the
-    driver asks for no power (rad/s; 0: the floor's); the CVT's torque cap (x Pmax)."""
+    driver asks for no power (rad/s; 0: the floor's); the CVT's torque cap (x Pmax); the shift's
+    declutched gap (the plugin's kShift: at least shift_slip_in s, ended once the engine's
+    rev-matching, time constant sync_time s, is within 25 % of the new gear's speed, or at
+    shift_timeout s; the defaults: no gap) and the CVT's clutch and engine torque slew after a
+    launch or a shift (N m/s; the default: a step)."""
 
     preview: float
     driver_ki: float
@@ -120,6 +124,10 @@ class Controls:
     kickdown_release: float = 1.0
     kickdown_delay: float = math.inf
     w_overrun: float = 0.0
+    shift_slip_in: float = 0.0
+    shift_timeout: float = 0.0
+    sync_time: float = 0.0
+    slip_in_rate: float = math.inf
 
 
 @dataclass(frozen=True)
@@ -174,7 +182,8 @@ class TwinRun:
     """The twin's drive of one cycle for every design (arrays of shape (designs,), SI) and, with
     ``series``, its per-step series (shape (steps, designs)): ``t``, ``v``, ``T`` (one rear
     wheel's demand, N m), ``we``, ``Te``,
-    ``gear`` (0-based), ``alpha``, ``state``, ``P``, ``rate`` (kg/s)."""
+    ``gear`` (0-based), ``alpha``, ``state``, ``P``, ``rate`` (kg/s), ``v_start`` (m/s, the speed
+    at the step's start, the decision's)."""
 
     cycle: str
     transmission: str
@@ -465,6 +474,18 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
     roll = np.zeros(n, bool)                     # the launch is a shift's slip-in
     lag, J = np.zeros(n), np.zeros(n)
     T_max = e.max_torque
+    Je = e.inertia
+    locked_was = np.zeros(n, bool)               # the last step's lock, gear and ratio (the
+    gear_was, ratio_was = gear.copy(), np.ones(n)  # plugin's driver reads them before its update)
+    # the shift's gap: its clock (s) and the declutched engine's speed (rad/s); the engine's
+    # speed at each gap step's end and its mean torque there (the fuel's, in drive())
+    gap_t, we_gap = np.zeros(n), np.full(n, float(e.idle_speed))
+    gap_we, gap_Te = np.zeros((N, n)), np.zeros((N, n))
+    Tm = e.motoring_mep * e.displacement / (4.0 * math.pi)     # the plugin's motoring torque
+    # the CVT's slipping clutch's capacity and, locked, the engine torque's ceiling (N m): from
+    # 0 at each launch, rising at most slip_in_rate (the plugin's kSCapacity, kSTeCeiling)
+    slew = c.slip_in_rate if transmission == "cvt" else math.inf
+    ceiling = np.zeros(n)
     Tp, ki = c.preview, c.driver_ki
     cols = np.arange(n)
     for i in range(N):
@@ -474,13 +495,15 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
         vd = v[i] - lag                          # each design's speed and the driver's demand
         wd = vd / R
         a_cmd = a[i] + lag / Tp + ki * J
-        Fd = m_eff * a_cmd + road(vd)
+        # the plugin's driver: m_eff with, clutch locked, the flywheel through the last ratio
+        Fd = driver_mass(m_eff, Je, R, locked_was, ratio_was) * a_cmd + road(vd)
         power = np.maximum(Fd * vd, 0.0)
         go = ~halt & (Fd > 0)
         s = (mode == STOP) & go                  # stop -> launch in 1st
         gear = np.where(s, 0, gear)
         mode = np.where(s, LAUNCH, mode)
         roll = roll & ~s
+        ceiling = np.where(s, 0.0, ceiling)
         neu = mode == NEUTRAL
         if neu.any():
             mode = np.where(neu & (vd < 0.05) & halt, STOP, mode)
@@ -489,16 +512,39 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
                 gear = np.where(up, st.gear(wd, np.zeros(n, np.int64), power, up, True), gear)
                 mode = np.where(up, LAUNCH, mode)
                 roll = roll & ~up
+                ceiling = np.where(up, 0.0, ceiling)
+        gap = mode == SHIFT
+        if gap.any():               # the gap's end: the driver lets the clutch slip the rest in
+            gap_t = np.where(gap, gap_t + dt, gap_t)
+            target = st.ratio(st.alpha(wd, gear), gear) * wd
+            ends = gap & ((gap_t >= c.shift_timeout - 1e-9) | ((gap_t >= c.shift_slip_in - 1e-9)
+                                                             & (np.abs(we_gap - target) < 0.25 * target)))
+            mode = np.where(ends, LAUNCH, mode)
+            roll = roll | ends
+            ceiling = np.where(ends, 0.0, ceiling)
         drive = mode == DRIVE
-        if drive.any():             # a shift: the clutch slips the new gear in (launch)
+        if drive.any():             # a shift: declutched for the gap, then slipped in (launch)
             new = st.gear(wd, gear, power, drive, T_wheels=Fd * R)
             shifted = drive & (new != gear)
-            mode = np.where(shifted, LAUNCH, mode)
-            roll = roll | shifted
+            if c.shift_slip_in > 0:
+                mode = np.where(shifted, SHIFT, mode)
+                gap_t = np.where(shifted, 0.0, gap_t)
+                we_gap = np.where(shifted, ratio_was * wd, we_gap)
+            else:
+                mode = np.where(shifted, LAUNCH, mode)
+                roll = roll | shifted
+                ceiling = np.where(shifted, 0.0, ceiling)
             gear = new
         alpha = st.alpha(wd, gear)
         ratio = st.ratio(alpha, gear)
         we_kin = ratio * wd
+        gap = mode == SHIFT
+        if gap.any():               # declutched: the engine rev-matches toward the new gear
+            x = np.where(gap, we_gap - we_kin, 0.0)
+            x_end = _rev_match(x, dt, c.sync_time, Tm / Je, full_load(c, we_gap) / Je)
+            gap_Te[i] = np.where(gap, Je * (x_end - x) / dt, 0.0)
+            we_gap = np.where(gap, we_kin + x_end, we_gap)
+            gap_we[i] = np.where(gap, we_gap, 0.0)
         lau = mode == LAUNCH
         if lau.any():
             mode = np.where(lau & (Fd <= 0), NEUTRAL, mode)
@@ -508,19 +554,54 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
             mode = np.where(locks, DRIVE, mode)
         mode = np.where((mode == DRIVE) & (we_kin < c.neutral_margin * idle), NEUTRAL, mode)
         # the car: the force the driver asks for, within what the line and the engine can give
+        # (locked: the engine's flywheel turns with the car, J we' = J (ratio a / R + w ratio'),
+        # from the engine's torque before the line: the plugin's engine command, T_wheels / ratio
+        # plus J w ratio', within the full load; the wheels get the rest through the line)
+        et = eta[gear, cols]
         we_f = np.maximum(we_kin, c.launch_speed[0])
-        full = full_load(c, we_f) * ratio * eta[gear, cols] / R
-        F_most = np.minimum(cap * eta[gear, cols], full)
-        fuelled = (mode == DRIVE) | (mode == LAUNCH)
-        short = fuelled & (Fd > F_most)
-        a_car = np.where(short, (F_most - road(vd)) / m_eff, a_cmd)
+        locked = mode == DRIVE
+        spin = np.where(locked & locked_was & (gear == gear_was), Je * wd * (ratio - ratio_was) / dt, 0.0)
+        full = (full_load(c, we_f) - spin) * ratio * et / R
+        F_most = np.minimum(cap * et, full)
+        lau = mode == LAUNCH
+        if slew < math.inf:       # the CVT's clutch capacity, then its engine torque, slewed
+            F_most = np.minimum(F_most, (ceiling + 0.5 * slew * dt) * ratio * et / R)
+            demand = np.minimum(np.maximum(Fd, 0.0) * R / ratio, c.clutch_launch_max * T_max)
+            ceiling = np.where(lau, np.minimum(demand, ceiling + slew * dt),
+                               np.where(locked, ceiling + slew * dt, ceiling))
+        fuelled = locked | lau
+        a_most = (F_most - road(vd)) / (m_eff + np.where(locked, Je * ratio**2 * et / R**2, 0.0))
+        short = fuelled & (a_cmd > a_most)
+        a_car = np.where(short, a_most, a_cmd)
+        a_car = np.where((mode == SHIFT) & (Fd > 0), -road(vd) / m_eff, a_car)   # declutched
+        locked_was, gear_was, ratio_was = locked, gear, ratio
         if halt:
             lag, J = np.where(mode == STOP, 0.0, lag), np.where(mode == STOP, 0.0, J)
         J = J + lag * dt
         lag = lag + (a[i] - a_car) * dt
         lag = np.where(mode == STOP, 0.0, lag)
         states[i], gears[i], alphas[i], rolls[i], lags[i + 1] = mode, gear, alpha, roll, lag
-    return states, gears, alphas, rolls, lags
+    return states, gears, alphas, rolls, lags, gap_we, gap_Te
+
+
+def driver_mass(m_eff, Je, R, locked, ratio):
+    """The mass the plugin's driver accelerates (its ``hcvt_cycle_effective_mass``): the car and
+    its wheels ``m_eff`` and, clutch ``locked``, the engine's flywheel ``Je`` through the overall
+    ``ratio`` (we / w) on tyres of radius ``R``: m_eff + Je ratio^2 / R^2. Elementwise."""
+    return m_eff + np.where(locked, Je * np.asarray(ratio, float) ** 2 / R**2, 0.0)
+
+
+def _rev_match(x, h, tau, down, up):
+    """The declutched engine's speed error after ``h`` s of the plugin's rev-matching (kShift:
+    J dwe/dt = J (target - we) / tau within [-Tm, the full load], so dx/dt = -x / tau within
+    [-down, up] for x = we - target, the target held over the step): linear at its bound, then
+    exponential. Elementwise."""
+    xd, xu = down * tau, up * tau
+    t_d = np.where(x > xd, (x - xd) / down, 0.0)
+    t_u = np.where(x < -xu, (-xu - x) / np.where(up > 0, up, 1.0), 0.0)
+    return np.where(x > xd, np.where(h <= t_d, x - down * h, xd * np.exp(-(h - t_d) / tau)),
+                    np.where(x < -xu, np.where(h <= t_u, x + up * h, -xu * np.exp(-(h - t_u) / tau)),
+                             x * np.exp(-h / tau)))
 
 
 def driver_trace(cycle: Cycle, design: Design, c: Controls, dt: float) -> Cycle:
@@ -645,7 +726,7 @@ def drive(cycle: Cycle, designs: DesignSet | list[Design], transmission: str = "
     v0 = d.v - 0.5 * h * d.a                       # the trace's speed there (linear in a step)
     stopping = (cycle.speed(d.t) == 0.0) & (cycle.speed(d.t + controls.preview) == 0.0)
     cap, eta = _capacity(ds, transmission, config, controls)
-    state, gear, alpha, rolling, lag = _decide(ds, transmission, strategy, controls, float(np.median(h)),
+    state, gear, alpha, rolling, lag, gap_we, gap_Te = _decide(ds, transmission, strategy, controls, float(np.median(h)),
                                       v0 / R, d.a, v0, stopping, R, lambda x: road_force(b, x),
                                       m_eff, cap, eta, t0, feedforward)
     # each design's own speed, acceleration and wheel demand (Eq. 1) on its lagged trace
@@ -667,6 +748,7 @@ def drive(cycle: Cycle, designs: DesignSet | list[Design], transmission: str = "
         sl = slice(a, min(a + chunk, n))
         sub_ds = ds.take(np.arange(sl.start, sl.stop))
         st, g, al, rl = state[:, sl], gear[:, sl], alpha[:, sl], rolling[:, sl]
+        gap = st == SHIFT                # declutched, the engine rev-matching (_decide's)
         m = st.shape[1]
         w, T = w_all[:, sl], T_all[:, sl]
         fuelled = (st == DRIVE) | (st == LAUNCH)
@@ -698,7 +780,7 @@ def drive(cycle: Cycle, designs: DesignSet | list[Design], transmission: str = "
                             L.clutch_launch_max * e.max_torque)
         w_launch = launch_speed(L, e.max_torque, idle, rl, demand, we_gb)
         launch = st == LAUNCH
-        we = np.where(fuelled, np.where(launch, w_launch, we_gb), idle)
+        we = np.where(fuelled, np.where(launch, w_launch, we_gb), np.where(gap, gap_we[:, sl], idle))
         Te = np.where(fuelled, Te_gb, 0.0)
         # the flywheel: J (we_k^2 - we_{k-1}^2) / 2 over the step; given back (to the drive or
         # the slipping clutch) only in the same gear, clutched on both sides; paid by fuel
@@ -707,7 +789,7 @@ def drive(cycle: Cycle, designs: DesignSet | list[Design], transmission: str = "
         dE = 0.5 * Je * (we**2 - we_prev**2)
         same = np.vstack((np.zeros((1, m), bool), fuelled[1:] & fuelled[:-1] & (g[1:] == g[:-1])))
         dE = np.where(same, dE, np.maximum(dE, 0.0))
-        Te = np.where(fuelled, Te + dE / (we * h[:, None]), Te)
+        Te = np.where(fuelled, Te + dE / (we * h[:, None]), np.where(gap, gap_Te[:, sl], Te))
         full = fuel.full_load(we)
         over = fuelled & (Te > full)
         Te_eng = np.where(over, full, Te)
@@ -718,6 +800,9 @@ def drive(cycle: Cycle, designs: DesignSet | list[Design], transmission: str = "
         Te_eng = np.where(below, -Tm, Te_eng)
         rate = np.full((N, m), idle_rate)
         rate[rows, cols] = fuel.rate(we[rows, cols], Te_eng[rows, cols])
+        if gap.any():                    # at the gap's mean speed over the step
+            gr, gc = np.nonzero(gap)
+            rate[gr, gc] = fuel.rate(0.5 * (we[gr, gc] + we_prev[gr, gc]), Te_eng[gr, gc])
         # where the wheels are braked: 2 T w < 0 not carried by the engine's drive line
         wheel_p = 2.0 * T * w
         line_p = np.where(fuelled, 2.0 * T_line * w * share, 0.0)
@@ -748,6 +833,7 @@ def drive(cycle: Cycle, designs: DesignSet | list[Design], transmission: str = "
     losses = {k: out[k] if k in out else np.zeros(n) for k in LOSS_PARTS}
     if series:
         keep.update(t=np.broadcast_to(d.t[:, None], (N, n)).copy(), v=v_all, T=T_all,
+                    v_start=v0[:, None] - lag[:-1],
                     gear=gear.astype(float),
                     alpha=alpha, state=state.astype(float))
     shifts = np.count_nonzero(np.diff(gear, axis=0), axis=0).astype(float)

@@ -44,7 +44,8 @@ def controls(design: Design, upshift_mps: tuple[float, ...] | None = None) -> Co
         w_floor=cc.W_FLOOR, power_time=cc.POWER_TIME, hold_time=cc.HOLD_TIME,
         speed_band=cc.SPEED_BAND, p_margin=cc.P_MARGIN,
         kickdown_release=cc.KICKDOWN_RELEASE, kickdown_delay=cc.KICKDOWN_DELAY,
-        w_overrun=cc.overrun_speed(e))
+        w_overrun=cc.overrun_speed(e), shift_slip_in=cc.SHIFT_SLIP_IN,
+        shift_timeout=cc.SHIFT_TIMEOUT, sync_time=cc.SYNC_TIME, slip_in_rate=cc.SLIP_IN_RATE)
 
 
 def run_twin(cycle, designs, transmission: str = "cvt", strategy: str = "paper",
