@@ -419,3 +419,32 @@ def test_a_shift_is_declutched_for_the_plugins_gap():
         assert np.all(s["Te"][k:k + n, 0] >= -Tm - 1e-9)
         if k in ups:
             assert we[k + n - 1] < we[k - 1]                # the engine slowed
+
+
+@pytest.mark.parametrize("config", ["paper", "realistic"])
+def test_a_cvt_launch_at_its_torque_cap_locks_at_the_capped_demands_speed(config):
+    """The plugin's kLaunch asks the clutch for the driver's wheel torque within the CVT's cap
+    (T_wheels_max, the line at P_MARGIN Pmax) through the ratio: far behind a schedule no truck
+    can follow (0-100 km/h in 5 s), its driver asking for several times the cap, the efficient
+    strategy's launch slips only while the gearbox side (the kinematic speed at the step's
+    start, the decision's) is below the launch speed of the capped demand, and then locks (the
+    twin held its launch to 4850-4980 rpm before, the uncapped demand's speed)."""
+    from hcvt_mj.paper.params import driven_design
+    from hcvt_mj.twin.forward import LAUNCH, _capacity, launch_speed
+
+    hard = Cycle("hard", np.array([0.0, 2.0, 7.0, 30.0]), np.array([0.0, 0.0, 27.8, 27.8]), "test")
+    r = run_twin(hard, [DESIGN], "cvt", "efficient", config, series=True)
+    s = r.series
+    k = int(np.argmax(s["state"][:, 0] == DRIVE))
+    ds = DesignSet.of([driven_design(DESIGN, "cvt", config)])
+    e, R, c = ds.base.engine, DESIGN.vehicle.tire_radius, CONTROLS
+    T_cap = float(_capacity(ds, "cvt", config, c)[0][0]) * R        # both wheels, N m
+    ratio = _Strategy(ds, "cvt", "efficient", c, 0.1).ratio(s["alpha"][:k + 1, 0],
+                                                            s["gear"][:k + 1, 0].astype(int))
+    we_kin = ratio * s["v_start"][:k + 1, 0] / R
+    demand = np.minimum(T_cap / ratio, c.clutch_launch_max * e.max_torque)
+    speed = launch_speed(c, e.max_torque, e.idle_speed, False, demand, 0.0)
+    slipping = s["state"][:k, 0] == LAUNCH
+    assert slipping.sum() >= 10                                   # a launch of a second or more
+    assert np.all(we_kin[:k][slipping] < speed[:k][slipping])
+    assert we_kin[k] >= speed[k] - c.slip_lock and we_kin[k] < 2500.0 * cc.RPM

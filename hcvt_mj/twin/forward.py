@@ -545,10 +545,14 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
             gap_Te[i] = np.where(gap, Je * (x_end - x) / dt, 0.0)
             we_gap = np.where(gap, we_kin + x_end, we_gap)
             gap_we[i] = np.where(gap, we_gap, 0.0)
-        lau = mode == LAUNCH
+        lau = lau0 = mode == LAUNCH
         if lau.any():
             mode = np.where(lau & (Fd <= 0), NEUTRAL, mode)
-            demand = np.minimum(Fd * R / ratio, c.clutch_launch_max * T_max)
+            # the plugin's kLaunch: the driver's wheel torque within the CVT's cap, through the
+            # ratio, within the clutch's largest capacity; the CVT's slewed from the last capacity
+            demand = np.minimum(np.minimum(Fd, cap) * R / ratio, c.clutch_launch_max * T_max)
+            if slew < math.inf:
+                demand = np.minimum(demand, ceiling + slew * dt)
             w_launch = launch_speed(c, T_max, idle, roll, demand, we_kin)
             locks = lau & (Fd > 0) & (we_kin >= w_launch - lock_slip) & (we_kin >= 0.9 * idle)
             mode = np.where(locks, DRIVE, mode)
@@ -566,8 +570,7 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
         lau = mode == LAUNCH
         if slew < math.inf:       # the CVT's clutch capacity, then its engine torque, slewed
             F_most = np.minimum(F_most, (ceiling + 0.5 * slew * dt) * ratio * et / R)
-            demand = np.minimum(np.maximum(Fd, 0.0) * R / ratio, c.clutch_launch_max * T_max)
-            ceiling = np.where(lau, np.minimum(demand, ceiling + slew * dt),
+            ceiling = np.where(lau0, np.maximum(demand, 0.0) if lau0.any() else 0.0,
                                np.where(locked, ceiling + slew * dt, ceiling))
         fuelled = locked | lau
         a_most = (F_most - road(vd)) / (m_eff + np.where(locked, Je * ratio**2 * et / R**2, 0.0))
