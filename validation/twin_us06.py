@@ -1,8 +1,8 @@
 """Where the twin's US06 fuel leaves the MuJoCo car's: ``python -m validation.twin_us06 [--drive
 NAME] [--cache DIR]``.
 
-For each drive (default the two that miss the twin's 2 % goal, docs/twin.md: the stock truck in
-the paper config and the CVT's efficient strategy in the realistic one), both models drive US06
+For each drive (``--drive``, any of :data:`DRIVES`; default the stock truck in the paper config
+and the CVT's efficient strategy in the realistic one, docs/twin.md), both models drive US06
 (the MuJoCo car: :func:`hcvt_mj.scenarios.cycle.drive.run_cycle`; the twin:
 :func:`hcvt_mj.scenarios.cycle.twin.run_twin` with its series) and their fuel rates are integrated on
 the twin's 0.1-s steps. Each step is put in one class, the first that holds, by what the two

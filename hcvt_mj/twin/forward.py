@@ -29,15 +29,20 @@ of :mod:`~hcvt_mj.quasistatic.demand` and :mod:`~hcvt_mj.quasistatic.driveline` 
   ``drive`` (locked: the engine's torque the drive line's, Eqs. 26-33 with the config's losses,
   plus its flywheel's J we dwe/dt; closed throttle and the brakes below the motoring torque),
   ``neutral`` (rolling declutched where the locked engine would turn below NEUTRAL_MARGIN x idle).
-  A shift has no declutched gap: the new gear is slipped in at once, as the plugin's ``launch``
-  does after its gap (the engine held at the gearbox side's speed, so it locks at once); the flywheel's energy
+  ``shift`` (the plugin's kShift: declutched, no drive force, the engine rev-matching toward
+  the new gear's speed, :func:`_rev_match`, for at least shift_slip_in s until within 25 % of
+  it, at most shift_timeout s), then the new gear slipped in as the plugin's ``launch`` does
+  (the engine held at the gearbox side's speed, so it locks at once); the flywheel's energy
   across it is paid by fuel when the engine must speed up and lost when it slows (the bound's
-  rule, :func:`hcvt_mj.bound.dp.kinetic`);
+  rule, :func:`hcvt_mj.bound.dp.kinetic`). Locked, the flywheel spins up with the car out of the
+  engine's torque (the driver's mass :func:`driver_mass`, and the car's where the full load or
+  the cap binds); the CVT's clutch capacity, then its engine torque, rise at most slip_in_rate
+  after each launch, its launch demand within the driver's wheel-torque cap (the plugin's);
 * fuel: :meth:`hcvt_mj.paper.fuel.FuelModel.rate` of the engine's speed and torque, as the MuJoCo
   drive integrates it (fuel cut on overrun above its speed, the idle rate declutched).
 
-What it leaves out against the MuJoCo car (docs/twin.md measures each): the shift's declutched
-gap and slip-in, the tyres' slip, the drive line's own rotating inertia (shafts, gears), the
+What it leaves out against the MuJoCo car (docs/twin.md measures each): the slip-in's slip after
+a shift's gap (the idle loop's pull onto the gearbox side), the tyres' slip, the drive line's own rotating inertia (shafts, gears), the
 compressible line's dynamics (its pressure follows the torque at once).
 
 Vectorised over designs: every design of a :class:`DesignSet` shares the vehicle, the engine and
