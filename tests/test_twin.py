@@ -164,7 +164,9 @@ def test_the_settings_are_the_plugins():
                        ("w_floor", c.w_floor), ("shift_band", c.shift_band),
                        ("downshift_band", c.downshift_band), ("driver_ki", c.driver_ki),
                        ("kickdown_release", c.kickdown_release),
-                       ("kickdown_delay", c.kickdown_delay), ("w_overrun", c.w_overrun)):
+                       ("kickdown_delay", c.kickdown_delay), ("w_overrun", c.w_overrun),
+                       ("shift_slip_in", c.shift_slip_in), ("shift_timeout", c.shift_timeout),
+                       ("sync_time", c.sync_time), ("slip_in_rate", c.slip_in_rate)):
         assert float(cfg[key]) == value, key
 
 
