@@ -480,6 +480,7 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
     lag, J = np.zeros(n), np.zeros(n)
     T_max = e.max_torque
     Je = e.inertia
+    JR = Je / R**2                               # the flywheel at the wheels per ratio^2
     locked_was = np.zeros(n, bool)               # the last step's lock, gear and ratio (the
     gear_was, ratio_was = gear.copy(), np.ones(n)  # plugin's driver reads them before its update)
     # the shift's gap: its clock (s) and the declutched engine's speed (rad/s); the engine's
@@ -501,7 +502,8 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
         wd = vd / R
         a_cmd = a[i] + lag / Tp + ki * J
         # the plugin's driver: m_eff with, clutch locked, the flywheel through the last ratio
-        Fd = driver_mass(m_eff, Je, R, locked_was, ratio_was) * a_cmd + road(vd)
+        F_road = road(vd)
+        Fd = driver_mass(m_eff, Je, R, locked_was, ratio_was) * a_cmd + F_road
         power = np.maximum(Fd * vd, 0.0)
         go = ~halt & (Fd > 0)
         s = (mode == STOP) & go                  # stop -> launch in 1st
@@ -518,15 +520,7 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
                 mode = np.where(up, LAUNCH, mode)
                 roll = roll & ~up
                 ceiling = np.where(up, 0.0, ceiling)
-        gap = mode == SHIFT
-        if gap.any():               # the gap's end: the driver lets the clutch slip the rest in
-            gap_t = np.where(gap, gap_t + dt, gap_t)
-            target = st.ratio(st.alpha(wd, gear), gear) * wd
-            ends = gap & ((gap_t >= c.shift_timeout - 1e-9) | ((gap_t >= c.shift_slip_in - 1e-9)
-                                                             & (np.abs(we_gap - target) < 0.25 * target)))
-            mode = np.where(ends, LAUNCH, mode)
-            roll = roll | ends
-            ceiling = np.where(ends, 0.0, ceiling)
+        gap0 = mode == SHIFT        # in the gap since an earlier step (its end: below)
         drive = mode == DRIVE
         if drive.any():             # a shift: declutched for the gap, then slipped in (launch)
             new = st.gear(wd, gear, power, drive, T_wheels=Fd * R)
@@ -543,6 +537,13 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
         alpha = st.alpha(wd, gear)
         ratio = st.ratio(alpha, gear)
         we_kin = ratio * wd
+        if gap0.any():              # the gap's end: the driver lets the clutch slip the rest in
+            gap_t = np.where(gap0, gap_t + dt, gap_t)
+            ends = gap0 & ((gap_t >= c.shift_timeout - 1e-9) | ((gap_t >= c.shift_slip_in - 1e-9)
+                                                               & (np.abs(we_gap - we_kin) < 0.25 * we_kin)))
+            mode = np.where(ends, LAUNCH, mode)
+            roll = roll | ends
+            ceiling = np.where(ends, 0.0, ceiling)
         gap = mode == SHIFT
         if gap.any():               # declutched: the engine rev-matches toward the new gear
             x = np.where(gap, we_gap - we_kin, 0.0)
@@ -569,7 +570,8 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
         et = eta[gear, cols]
         we_f = np.maximum(we_kin, c.launch_speed[0])
         locked = mode == DRIVE
-        spin = np.where(locked & locked_was & (gear == gear_was), Je * wd * (ratio - ratio_was) / dt, 0.0)
+        spin = (np.where(locked & locked_was & (gear == gear_was), Je * wd * (ratio - ratio_was) / dt, 0.0)
+                if st.cvt else 0.0)                   # the stock truck's ratio is its gear's
         full = (full_load(c, we_f) - spin) * ratio * et / R
         F_most = np.minimum(cap * et, full)
         lau = mode == LAUNCH
@@ -578,10 +580,10 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
             ceiling = np.where(lau0, np.maximum(demand, 0.0) if lau0.any() else 0.0,
                                np.where(locked, ceiling + slew * dt, ceiling))
         fuelled = locked | lau
-        a_most = (F_most - road(vd)) / (m_eff + np.where(locked, Je * ratio**2 * et / R**2, 0.0))
+        a_most = (F_most - F_road) / (m_eff + np.where(locked, JR * ratio * ratio * et, 0.0))
         short = fuelled & (a_cmd > a_most)
         a_car = np.where(short, a_most, a_cmd)
-        a_car = np.where((mode == SHIFT) & (Fd > 0), -road(vd) / m_eff, a_car)   # declutched
+        a_car = np.where((mode == SHIFT) & (Fd > 0), -F_road / m_eff, a_car)   # declutched
         locked_was, gear_was, ratio_was = locked, gear, ratio
         if halt:
             lag, J = np.where(mode == STOP, 0.0, lag), np.where(mode == STOP, 0.0, J)
@@ -596,7 +598,8 @@ def driver_mass(m_eff, Je, R, locked, ratio):
     """The mass the plugin's driver accelerates (its ``hcvt_cycle_effective_mass``): the car and
     its wheels ``m_eff`` and, clutch ``locked``, the engine's flywheel ``Je`` through the overall
     ``ratio`` (we / w) on tyres of radius ``R``: m_eff + Je ratio^2 / R^2. Elementwise."""
-    return m_eff + np.where(locked, Je * np.asarray(ratio, float) ** 2 / R**2, 0.0)
+    ratio = np.asarray(ratio, float)
+    return m_eff + (Je / R**2) * np.where(locked, ratio * ratio, 0.0)
 
 
 def _rev_match(x, h, tau, down, up):
