@@ -578,12 +578,13 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
         if slew < math.inf:       # the CVT's clutch capacity, then its engine torque, slewed
             F_most = np.minimum(F_most, (ceiling + 0.5 * slew * dt) * ratio * et / R)
             ceiling = np.where(lau0, np.maximum(demand, 0.0) if lau0.any() else 0.0,
-                               np.where(locked, ceiling + slew * dt, ceiling))
+                               ceiling + (slew * dt) * locked)
         fuelled = locked | lau
         a_most = (F_most - F_road) / (m_eff + np.where(locked, JR * ratio * ratio * et, 0.0))
         short = fuelled & (a_cmd > a_most)
         a_car = np.where(short, a_most, a_cmd)
-        a_car = np.where((mode == SHIFT) & (Fd > 0), -F_road / m_eff, a_car)   # declutched
+        if gap.any():                                       # declutched: coasting
+            a_car = np.where(gap & (Fd > 0), -F_road / m_eff, a_car)
         locked_was, gear_was, ratio_was = locked, gear, ratio
         if halt:
             lag, J = np.where(mode == STOP, 0.0, lag), np.where(mode == STOP, 0.0, J)
