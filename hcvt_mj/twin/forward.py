@@ -455,7 +455,7 @@ def launch_speed(c: Controls, T_max: float, idle: float, rolling, demand, w_gear
 
 def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: float, w: Array,
             a: Array, v: Array, stopping: NDArray[np.bool_], R: float, road, m_eff: float,
-            cap: Array, eta: Array, t: Array | None = None, feedforward=None):
+            cap: Array, eta: Array, t: Array | None = None, feedforward=None, Tm: float = 0.0):
     """The causal decisions, one step at a time (the plugin's Powertrain without the shift's
     gap), and each design's lag behind the driver's trace (module docstring): (state, gear,
     alpha, and whether a launch is rolling: a shift's slip-in, the plugin's kSRolling) of shape
@@ -464,7 +464,8 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
     starts; ``road(v)``: the road force; ``cap``: the most tractive force the drive line may pass
     (the CVT's torque cap, per design; inf for the stock truck); ``eta``: the line's efficiency
     at full load (gears x designs), for the force the engine's full load can give; ``t``: the
-    steps' starts (s) and ``feedforward`` the optimal strategy's schedule."""
+    steps' starts (s) and ``feedforward`` the optimal strategy's schedule; ``Tm``: the engine's
+    motoring torque (N m), the shift's rev-matching's floor."""
     n, N = len(ds), w.size
     st = _Strategy(ds, transmission, strategy, c, dt, feedforward)
     e = ds.base.engine
@@ -487,7 +488,6 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
     # speed at each gap step's end and its mean torque there (the fuel's, in drive())
     gap_t, we_gap = np.zeros(n), np.full(n, float(e.idle_speed))
     gap_we, gap_Te = np.zeros((N, n)), np.zeros((N, n))
-    Tm = e.motoring_mep * e.displacement / (4.0 * math.pi)     # the plugin's motoring torque
     # the CVT's slipping clutch's capacity and, locked, the engine torque's ceiling (N m): from
     # 0 at each launch, rising at most slip_in_rate (the plugin's kSCapacity, kSTeCeiling)
     slew = c.slip_in_rate if transmission == "cvt" else math.inf
@@ -740,7 +740,7 @@ def drive(cycle: Cycle, designs: DesignSet | list[Design], transmission: str = "
     cap, eta = _capacity(ds, transmission, config, controls)
     state, gear, alpha, rolling, lag, gap_we, gap_Te = _decide(ds, transmission, strategy, controls, float(np.median(h)),
                                       v0 / R, d.a, v0, stopping, R, lambda x: road_force(b, x),
-                                      m_eff, cap, eta, t0, feedforward)
+                                      m_eff, cap, eta, t0, feedforward, fuel.motoring_torque)
     # each design's own speed, acceleration and wheel demand (Eq. 1) on its lagged trace
     v_all = d.v[:, None] - 0.5 * (lag[1:] + lag[:-1])
     a_all = d.a[:, None] - np.diff(lag, axis=0) / h[:, None]
