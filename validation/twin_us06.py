@@ -1,8 +1,8 @@
 """Where the twin's US06 fuel leaves the MuJoCo car's: ``python -m validation.twin_us06 [--drive
 NAME] [--cache DIR]``.
 
-For each drive (default the two that miss the twin's 2 % goal, docs/twin.md: the stock truck in
-the paper config and the CVT's efficient strategy in the realistic one), both models drive US06
+For each drive (``--drive``, any of :data:`DRIVES`; default the stock truck in the paper config
+and the CVT's efficient strategy in the realistic one, docs/twin.md), both models drive US06
 (the MuJoCo car: :func:`hcvt_mj.scenarios.cycle.drive.run_cycle`; the twin:
 :func:`hcvt_mj.scenarios.cycle.twin.run_twin` with its series) and their fuel rates are integrated on
 the twin's 0.1-s steps. Each step is put in one class, the first that holds, by what the two
@@ -36,9 +36,11 @@ from hcvt_mj.paper.cycles import load_cycle
 from hcvt_mj.paper.params import default_design
 
 DRIVES = {"stock_paper": ("stock", "paper", "paper"),
-          "efficient_realistic": ("cvt", "efficient", "realistic"),
+          "stock_realistic": ("stock", "paper", "realistic"),
+          "cvt_paper_paper": ("cvt", "paper", "paper"),
+          "cvt_paper_realistic": ("cvt", "paper", "realistic"),
           "efficient_paper": ("cvt", "efficient", "paper"),
-          "cvt_paper_realistic": ("cvt", "paper", "realistic")}
+          "efficient_realistic": ("cvt", "efficient", "realistic")}
 BEHIND_KMH = 2.0        # km/h below the schedule: about the EPA band's half width (2 mph, 3.2 km/h)
 CATCH_UP_S = 10.0       # s: the driver's integral (DRIVER_KI) settles in a few preview times (0.6 s)
 CLASSES = ("mujoco behind", "twin behind", "catching up", "gear differs", "clutch / shift",
