@@ -339,15 +339,15 @@ def test_the_twin_s_trace_verdict_is_the_mujoco_drive_s_rule_on_its_own_speed():
     EPA's 2 mph / 1 s band, excursions of 2 s or more) on each design's own lagged speed. A
     schedule no truck can follow (0 to 100 km/h in 5 s, 5.6 m/s^2) leaves the band for seconds;
     the twin's CVT on the paper's truck with every loss has its demand unmet for more than 2 s on
-    UDDS (at full load in the launches: docs/twin.md, 17.1 s) yet stays within the band, as the
-    MuJoCo car does on the same drive (0.0 s outside the band)."""
+    UDDS (at full load or its torque cap in the launches, a few seconds in all) yet stays within
+    the band, as the MuJoCo car does on the same drive (0.0 s outside the band)."""
     from hcvt_mj.scenarios.cycle.twin import verdict
 
     hard = Cycle("hard", np.array([0.0, 2.0, 7.0, 30.0]), np.array([0.0, 0.0, 27.8, 27.8]), "test")
     r = run_twin(hard, [DESIGN], "stock", "paper", "paper")
     flags = {f.name: f for f in verdict(r, DESIGN, cycle=hard).flags}
     assert "trace_missed" in flags and flags["trace_missed"].value >= 2.0
-    udds = load_cycle("udds").segment(0.0, 400.0)          # its launches and its first hill
+    udds = load_cycle("udds")       # the whole cycle: its first 400 s have less than 2 s unmet
     r = run_twin(udds, [DESIGN], "cvt", "efficient", "realistic")
     assert r.missed_s[0] > 2.0
     assert "trace_missed" not in {f.name for f in verdict(r, DESIGN, cycle=udds).flags}
