@@ -682,19 +682,22 @@ static mjtNum DriverForce(const Cycle* c, mjtNum v, mjtNum v_ahead, mjtNum m_eff
          + m_eff * (v_ahead - v) / c->preview + c->mass * c->driver_ki * I;
 }
 
-// the slipping clutch locks: its slip below slip_lock, the gearbox side turning at least 0.9 x idle
+// the slipping clutch locks: its slip below slip_lock, the gearbox side turning at least
+// neutral_margin x idle (the speed below which the locked powertrain declutches: a lock below it
+// declutched at once, and a slow roll chattered between drive, neutral and slip-in: US06's CVT
+// paper strategy crawled at 3-5 km/h from 546 s, locked at 756 rpm where the full load is 6 N m)
 static int SlipInLocks(const Cycle* c, mjtNum we, mjtNum w_gearbox) {
-  return fabs(we - w_gearbox) < c->slip_lock && w_gearbox >= 0.9 * c->w_idle;
+  return fabs(we - w_gearbox) < c->slip_lock && w_gearbox >= c->neutral_margin * c->w_idle;
 }
 
 // the engine speed the idle controller holds while the clutch slips in at capacity `demand`.
 // From standstill: the launch line (launch[0] at no demand .. launch[1] at the peak torque), or
 // the lowest speed whose full load gives the demand, or the gearbox side's if that turns faster.
 // Rolling after a shift: the gearbox side's speed, so the clutch locks as soon as the engine
-// matches it (where the gearbox side turns below 0.9 x idle the clutch cannot lock: from there
-// as from standstill)
+// matches it (where the gearbox side turns below neutral_margin x idle the clutch cannot lock:
+// from there as from standstill)
 static mjtNum LaunchSpeed(const Cycle* c, int rolling, mjtNum demand, mjtNum w_gearbox) {
-  if (rolling && w_gearbox >= 0.9 * c->w_idle) return w_gearbox;
+  if (rolling && w_gearbox >= c->neutral_margin * c->w_idle) return w_gearbox;
   mjtNum frac = demand / c->T_max < 1.0 ? demand / c->T_max : 1.0;
   mjtNum w = c->launch[0] + frac * (c->launch[1] - c->launch[0]);
   mjtNum can = FullLoadSpeed(c, demand);

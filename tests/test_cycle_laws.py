@@ -95,10 +95,10 @@ def test_the_slip_in_locks_just_inside_the_lock_slip_and_not_just_outside(w_gear
     for sign in (1.0, -1.0):
         assert LAWS.locks(wg + sign * 0.999 * cc.SLIP_LOCK, wg) == 1
         assert LAWS.locks(wg + sign * 1.001 * cc.SLIP_LOCK, wg) == 0
-    # the gearbox side too slow for the engine to follow it (below 0.9 x idle): no lock
-    low = 0.89 * ENGINE.idle_speed
-    assert LAWS.locks(low, low) == 0 and LAWS.locks(0.91 * ENGINE.idle_speed,
-                                                     0.91 * ENGINE.idle_speed) == 1
+    # the gearbox side below the speed at which the locked powertrain declutches (neutral_margin
+    # x idle): no lock, else it would lock and declutch again at once (a chatter)
+    edge = cc.NEUTRAL_MARGIN * ENGINE.idle_speed
+    assert LAWS.locks(0.999 * edge, 0.999 * edge) == 0 and LAWS.locks(1.001 * edge, 1.001 * edge) == 1
 
 
 @pytest.mark.parametrize("demand", [10.0, 60.0, 150.0])
@@ -115,9 +115,9 @@ def test_after_a_shift_the_engine_is_held_at_the_gearbox_sides_speed(demand):
     w = LAWS.launch_speed(False, demand, 0.0)
     assert w >= line * (1 - 1e-12)
     assert float(FUEL.full_load(w)) >= demand * (1 - 1e-9) or w == pytest.approx(line, rel=1e-12)
-    # rolling too slowly to lock (below 0.9 x idle): as from standstill
-    slow = 0.5 * ENGINE.idle_speed
-    assert LAWS.launch_speed(True, demand, slow) == LAWS.launch_speed(False, demand, slow)
+    # rolling too slowly to lock (below neutral_margin x idle): as from standstill
+    for slow in (0.5 * ENGINE.idle_speed, 0.999 * cc.NEUTRAL_MARGIN * ENGINE.idle_speed):
+        assert LAWS.launch_speed(True, demand, slow) == LAWS.launch_speed(False, demand, slow)
 
 
 def _slip_ins(c) -> np.ndarray:

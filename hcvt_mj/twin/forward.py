@@ -451,13 +451,13 @@ def launch_speed(c: Controls, T_max: float, idle: float, rolling, demand, w_gear
     ``demand``. From standstill (``rolling`` false) the launch line (LAUNCH_RPM from no demand to
     the peak torque), at least the lowest speed whose full load gives the demand, at least the
     gearbox side's ``w_gearbox``; rolling after a shift the gearbox side's speed, so that the
-    clutch locks as soon as the engine matches it (below 0.9 x idle as from standstill)."""
+    clutch locks as soon as the engine matches it (below neutral_margin x idle as from standstill)."""
     demand = np.asarray(demand, float)
     frac = np.minimum(demand / T_max, 1.0)
     w = np.maximum(c.launch_speed[0] + frac * (c.launch_speed[1] - c.launch_speed[0]),
                    full_load_speed(c, demand))
     w = np.maximum(w, w_gearbox)
-    return np.where(np.asarray(rolling, bool) & (w_gearbox >= 0.9 * idle), w_gearbox, w)
+    return np.where(np.asarray(rolling, bool) & (w_gearbox >= c.neutral_margin * idle), w_gearbox, w)
 
 
 def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: float, w: Array,
@@ -573,7 +573,7 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
             if slew < math.inf:
                 demand = np.minimum(demand, ceiling + slew * dt)
             w_launch = launch_speed(c, T_max, idle, roll, demand, we_kin)
-            locks = lau & (Fd > 0) & (we_kin >= w_launch - lock_slip) & (we_kin >= 0.9 * idle)
+            locks = lau & (Fd > 0) & (we_kin >= w_launch - lock_slip) & (we_kin >= c.neutral_margin * idle)
             mode = np.where(locks, DRIVE, mode)
         mode = np.where((mode == DRIVE) & (we_kin < c.neutral_margin * idle), NEUTRAL, mode)
         # the car: the force the driver asks for, within what the line and the engine can give
