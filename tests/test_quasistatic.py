@@ -108,6 +108,39 @@ def test_the_stock_truck_by_hand():
         assert float(stock_points(DESIGN, loss_set("realistic"), w, -T, g).Te) == pytest.approx(brake, rel=RT)
 
 
+def test_a_coast_downs_road_load_holds_the_final_drives_spin_drag():
+    # the EPA-style truck's road load is a coast-down's, which already measured the final drive's
+    # spin drag: the quasi-static drive line (bound, twin) turns it off exactly where the MuJoCo
+    # model does (hcvt_mj.model.driveline.held_by_road_load), and keeps every other mesh's
+    from hcvt_mj.model.driveline import held_by_road_load
+    from hcvt_mj.quasistatic.driveline import config_losses
+
+    for design in (DESIGN, default_design("realistic")):
+        m = config_losses("realistic", design).meshes
+        assert m.drag > 0
+        assert (m.fd_drag == 0.0) == ("final_drive" in held_by_road_load(design))
+    epa = default_design("realistic")
+    assert epa.vehicle.road_load.coastdown            # else this test checks nothing
+    m = config_losses("realistic", epa).meshes
+    w, T = 50.0, 120.0
+    for g, Nt in enumerate(epa.gear_ratios):
+        eta = m.gearbox_direct if Nt == 1.0 else m.gearbox
+        w3 = epa.nd * w
+        drive = (2 * T / epa.nd / m.final_drive) / Nt / eta + m.drag * Nt * w3    # no c w3
+        assert float(stock_points(epa, config_losses("realistic", epa), w, T, g).Te) == pytest.approx(drive, rel=RT)
+    # the CVT's (L2): the sun's own drag gone (its spin loss c ws^2 less), the sun-planet meshes' kept
+    from hcvt_mj.paper.losses import lossy_shafts_from_wheel
+
+    held = config_losses("realistic", epa)
+    full = dataclasses.replace(held.meshes, final_drive_drag=None)
+    args = (w, T, 0.5, epa.gear_ratios[2], epa.ratios("as_built"), epa.hydrostat, held.units)
+    a, b = lossy_shafts_from_wheel(*args, full), lossy_shafts_from_wheel(*args, held.meshes)
+    # 1e-3: the smaller torque lowers the line's pressure, its leak and so the other shafts'
+    # speeds (Eq. 26 with leakage) and their drags a little; the sun's speed nd w is fixed
+    assert float(a.spin - b.spin) == pytest.approx(full.drag * (epa.nd * w) ** 2, rel=1e-3)
+    assert float(b.shafts.Te) < float(a.shafts.Te)
+
+
 def test_the_demand_is_eq_1_with_the_wheels_inertia():
     c = load_cycle("udds").segment(0.0, 130.0)
     d = wheel_demand(c, DESIGN, substeps=3)

@@ -10,7 +10,7 @@ x passes on towards the wheels, ``T_x w_x`` the power it passes on.
 From one wheel's speed w and torque T (steady state, massless parts), at stroke alpha and gear Nt:
 
     (L1) ws = nd w;  Ts = (2T / nd) e(2 T w, eta_fd)                   final drive (Eq. 25)
-    (L2) Ts' = Ts + c ws + Nsp c (ws - wa)                              the sun's spin drags
+    (L2) Ts' = Ts + c_fd ws + Nsp c (ws - wa)                           the sun's spin drags
          Tr' = -nr Ts' e(-nr Ts' (wr - wa), eta0),  Ta' = na Ts' - (Tr' + nr Ts')   planetary (Eqs. 17, 20)
          Tr = Tr' + c wr + Nrp c (wr - wa),  Ta = Ta' + c wa - Nsp c (ws - wa) - Nrp c (wr - wa)
     (L3) T1 = nm Ta e(Ta wa, eta_s) + c w1,  Th = nh Tr e(Tr wr, eta_s)    arm and ring gears (Eqs. 21, 23)
@@ -39,7 +39,8 @@ of (L3), (L4), (L7) and the ring's and the arm's in (L2) are the torques their d
 apply, the drags included. The primed torques are the planet meshes' own (their Willis loss
 relates them); the sun's drags add to what it must receive from them (Ts' = Ts + drags). The
 relative drags' reactions drive the arm (-Nsp c (ws - wa) - Nrp c (wr - wa) on what the arm needs).
-The spin loss is c (we^2 + w1^2 + w2^2 + wa^2 + wr^2 + ws^2 + Nsp (ws - wa)^2 + Nrp (wr - wa)^2).
+The spin loss is c (we^2 + w1^2 + w2^2 + wa^2 + wr^2 + Nsp (ws - wa)^2 + Nrp (wr - wa)^2) + c_fd ws^2,
+c_fd the final drive's own (``MeshLosses.fd_drag``: c, or 0 where a coast-down's road load holds it).
 
 P depends on the speeds only through Wilson's small terms and the directions, so (L1)-(L7) are
 iterated to a fixed point (a handful of iterations to round-off). The ``hcvt.driveline`` plugin fades
@@ -88,7 +89,10 @@ class MeshLosses:
     (their product is the planetary's basic, Willis, efficiency eta0);
     ``final_drive``: the ring and pinion (nd);
     ``drag``: each mesh's no-load (spin) drag, N m s/rad >= 0, a viscous torque on its first member
-    (the ``hcvt.driveline`` plugin's ``drag``; module docstring); 0: none.
+    (the ``hcvt.driveline`` plugin's ``drag``; module docstring); 0: none;
+    ``final_drive_drag``: the final drive's own, where it differs (None: ``drag``): 0 where the
+    road load is a coast-down's, which already holds it (the MuJoCo model turns it off there,
+    ``hcvt_mj.model.driveline.HELD_BY_COASTDOWN``; :func:`hcvt_mj.quasistatic.driveline.config_losses`).
     """
 
     gearbox: float = 1.0
@@ -98,16 +102,24 @@ class MeshLosses:
     ring_planet: float = 1.0
     final_drive: float = 1.0
     drag: float = 0.0
+    final_drive_drag: float | None = None
 
     def __post_init__(self) -> None:
         for name, value in self.__dict__.items():
             number = not isinstance(value, bool) and isinstance(value, (int, float))
-            if name == "drag":
+            if name == "final_drive_drag" and value is None:
+                continue
+            if name in ("drag", "final_drive_drag"):
                 if not (number and 0.0 <= value < float("inf")):
                     raise ValueError(f"mesh drag must be a finite number >= 0 N m s/rad, got {value!r}")
             elif not (number and MESH_EFFICIENCY_MIN <= value <= 1.0):
                 raise ValueError(f"mesh efficiency {name} must be in [{MESH_EFFICIENCY_MIN}, 1], "
                                  f"got {value!r}")
+
+    @property
+    def fd_drag(self) -> float:
+        """N m s/rad: the final drive's spin drag (``final_drive_drag``, else ``drag``)."""
+        return self.drag if self.final_drive_drag is None else self.final_drive_drag
 
     def gearbox_efficiencies(self, ratios: tuple[float, ...]) -> tuple[float, ...]:
         """The gearbox's efficiency in each gear of ``ratios`` (Nt): ``gearbox_direct`` in a
@@ -211,6 +223,7 @@ def lossy_shafts_from_wheel(w: ArrayLike, T: ArrayLike, alpha: ArrayLike, Nt: Ar
     D = speed_ratio_factor(a_, r, hs)
     Kleak = leakage_coefficient(hs.Vp, hs.Vm, losses)
     eta_s, eta0, c = meshes.spur, meshes.willis, meshes.drag
+    c_fd = meshes.fd_drag                     # the final drive's (on the sun), c unless a coast-down holds it
     Nsp, Nrp = SUN_PLANET_MESHES, RING_PLANET_MESHES
     ws = r.nd * w_
     Ts = 2.0 * T_ / r.nd * _e(2.0 * T_ * w_, meshes.final_drive)                    # (L1)
@@ -221,7 +234,7 @@ def lossy_shafts_from_wheel(w: ArrayLike, T: ArrayLike, alpha: ArrayLike, Nt: Ar
         wa = r.nm * w1                                                                # Eq. 21
         wr = (r.na * wa - ws) / r.nr                                                  # Eq. 20
         wh = wr / r.nh                                                                # Eq. 23
-        Ts_ = Ts + c * ws + Nsp * c * (ws - wa)                                       # (L2)
+        Ts_ = Ts + c_fd * ws + Nsp * c * (ws - wa)                                    # (L2)
         Tr_ = -r.nr * Ts_ * _e(-r.nr * Ts_ * (wr - wa), eta0)
         Tr = Tr_ + c * wr + Nrp * c * (wr - wa)
         Th = r.nh * Tr * _e(Tr * wr, eta_s)                                           # (L3)
@@ -242,8 +255,8 @@ def lossy_shafts_from_wheel(w: ArrayLike, T: ArrayLike, alpha: ArrayLike, Nt: Ar
         planetary=Ta_ * wa + Tr_ * wr - Ts_ * ws,
         final_drive=Ts * ws - 2.0 * T_ * w_,
         hydrostat=np.asarray(dissipation(P, a_, w2, wh, hs.Vp, hs.Vm, losses), dtype=float),
-        spin=c * (we**2 + w1**2 + w2**2 + wa**2 + wr**2 + ws**2 + Nsp * (ws - wa)**2
-                  + Nrp * (wr - wa)**2),
+        spin=c * (we**2 + w1**2 + w2**2 + wa**2 + wr**2 + Nsp * (ws - wa)**2
+                  + Nrp * (wr - wa)**2) + c_fd * ws**2,
     )
 
 

@@ -13,11 +13,12 @@ MuJoCo car's every loss), read from the same data the MuJoCo models are built fr
   of Pmax (Eq. 30: T = Pmax Vm nd / (2 nh nr)) and the brakes the rest.
 * Stock truck (:func:`stock_points`): the gearbox and the final drive of
   :mod:`hcvt_mj.model.stock` (Eq. 26 with the CVT's path removed, P1 D = 1), each mesh losing as
-  the CVT's do: ``T3 = (2 T / nd) e(2 T w, eta_fd) + c w3``, ``Te = (T3 / Nt) e(T3 w3, eta_gb(Nt)) + c we``
+  the CVT's do: ``T3 = (2 T / nd) e(2 T w, eta_fd) + c_fd w3``, ``Te = (T3 / Nt) e(T3 w3, eta_gb(Nt)) + c we``
   with ``w3 = nd w``, ``we = Nt w3`` (e() of :mod:`hcvt_mj.paper.losses`: 1/eta where the power
   flows to the wheels, eta where it flows back), the gearbox's efficiency by gear
   (``MeshLosses.gearbox_efficiencies``: the direct 4th passes no mesh) and the spin drag c on each
-  mesh's first member (the engine, shaft 3), as the ``hcvt.driveline`` plugin has them.
+  mesh's first member (the engine; shaft 3, c_fd: 0 under a coast-down's road load,
+  :func:`config_losses`), as the ``hcvt.driveline`` plugin has them.
 
 The torques are those at the gearbox's input (the engine's brake torque with the clutch locked,
 before the engine's own inertia) and ``we`` the gearbox input's speed.
@@ -25,7 +26,7 @@ before the engine's own inertia) and ``we`` the gearbox input's speed.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -93,7 +94,7 @@ def stock_points(design: Design, losses: LossSet, w: ArrayLike, T: ArrayLike,
     w, T = np.broadcast_arrays(np.asarray(w, float), np.asarray(T, float), Nt)[:2]
     c = m.drag
     w3 = design.nd * w
-    T3 = 2.0 * T / design.nd * _e(2.0 * T * w, m.final_drive) + c * w3
+    T3 = 2.0 * T / design.nd * _e(2.0 * T * w, m.final_drive) + m.fd_drag * w3
     we = Nt * w3
     Te = T3 / Nt * _e(T3 * w3, eta_gb) + c * we
     return DrivePoints(we, Te, np.zeros_like(we), np.ones(we.shape, bool), np.broadcast_to(T, we.shape))
@@ -102,8 +103,16 @@ def stock_points(design: Design, losses: LossSet, w: ArrayLike, T: ArrayLike,
 def config_losses(config: str, design: Design | None = None) -> LossSet:
     """The loss set of a cycle config (``paper``: ideal parts; ``realistic``: every loss), as the
     MuJoCo cycle car takes it (:func:`hcvt_mj.paper.loss_sets.loss_set`), the pump's and motor's
-    with the charge pump of a retrofitted ``design`` (:func:`hcvt_mj.paper.loss_sets.charged`)."""
+    with the charge pump of a retrofitted ``design`` (:func:`hcvt_mj.paper.loss_sets.charged`).
+    Where ``design``'s road load is an EPA coast-down's (``RoadLoad.coastdown``), the final drive's
+    spin drag is off (``MeshLosses.final_drive_drag`` 0): the coast-down, run in neutral with the
+    final drive turning with the wheels, already measured it, and the MuJoCo car turns it off
+    there too (``hcvt_mj.model.driveline.HELD_BY_COASTDOWN``); counting it again made the stock
+    truck's HWFET bound (realistic) 0.5 % stricter than its forward drive."""
     chosen = loss_set(config, design=design)
     if design is None:
         return chosen
-    return LossSet(chosen.name, charged(chosen.units, design), chosen.meshes)
+    meshes = chosen.meshes
+    if design.vehicle.road_load.coastdown:
+        meshes = replace(meshes, final_drive_drag=0.0)
+    return LossSet(chosen.name, charged(chosen.units, design), meshes)
