@@ -143,7 +143,7 @@ def test_the_stock_trucks_optimal_drive_is_valid_and_within_1_percent_of_its_bou
     """UDDS 0-200 s, ideal parts: the stock truck on its bound's gears (27 gear changes, the
     bound's 42) valid and within 1 % of the bound's fuel (measured 0.73 %; 1 %: the goal of the
     whole cycles in validation/optimum.py, which the bound's missing shift gaps must fit in)."""
-    ff, b = optimal_feedforward(SEGMENT, DESIGN, "stock", "paper")
+    ff, b, _ = optimal_feedforward(SEGMENT, DESIGN, "stock", "paper")
     r = run_cycle(SEGMENT, "stock", "optimal", "paper", DESIGN, feedforward=ff)
     assert r.strategy == "optimal"
     assert assess(r, driven_design(DESIGN, "stock", "paper")).exit_status == 0
@@ -155,7 +155,7 @@ def test_the_cvts_optimal_drive_follows_the_bounds_gears_and_burns_no_less_than_
     """UDDS 0-200 s, ideal parts: the CVT on its bound's schedule drives every gear the bound
     drives in, and burns at least the bound's fuel (the bound is the least any drive of this car
     can burn; measured 9.8 % above it, docs/optimum.md)."""
-    ff, b = optimal_feedforward(SEGMENT, DESIGN, "cvt", "paper")
+    ff, b, _ = optimal_feedforward(SEGMENT, DESIGN, "cvt", "paper")
     r = run_cycle(SEGMENT, "cvt", "optimal", "paper", DESIGN, feedforward=ff)
     # less than 2 s outside the band in all, so no excursion the EPA's rule refuses (2 s or
     # longer); with the slip-in's torque ramp after a lock it leaves the band for 0.06 s

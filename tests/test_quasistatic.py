@@ -201,6 +201,14 @@ def test_a_constant_speed_is_the_least_fuel_point_on_the_reachable_line(transmis
 def _exhaustive(c: Cycle, transmission: str, config: str) -> tuple[float, np.ndarray]:
     """The least fuel over every sequence of states (one a second), costed step by step with the
     model's own pieces (the flywheel's energy, the engine's fuel), and that sequence: no DP."""
+    cost, _, seqs = _every_sequence(c, transmission, config)
+    best = int(np.argmin(cost))
+    return float(cost[best]), seqs[best]
+
+
+def _every_sequence(c: Cycle, transmission: str, config: str):
+    """(fuel, gear changes between two gears, the sequence) of every sequence of states, one a
+    second (:func:`_exhaustive`)."""
     d = wheel_demand(c, DESIGN, substeps=1)
     # without the held-slip states (18^K sequences would not fit): fuel_bound(..., held_slip=0)
     we, Te, ok, gear, _, _, idling = states(DESIGN, transmission, config, d, 3, FUEL, held_slip=0)
@@ -217,8 +225,9 @@ def _exhaustive(c: Cycle, transmission: str, config: str) -> tuple[float, np.nda
         fuel, _ = engine_fuel(ENGINE, we[k, s], Te[k, s] + dE / (we[k, s] * d.h[k]), d.h[k])
         fuel = np.where((gear[s] == NEUTRAL) | idling[k, s], idle * d.h[k], fuel)
         cost += np.where(ok[k, s], fuel, np.inf)
-    best = int(np.argmin(cost))
-    return float(cost[best]), seqs[best]
+    g = gear[seqs]
+    shifts = np.count_nonzero((g[:, 1:] != g[:, :-1]) & (g[:, 1:] != NEUTRAL) & (g[:, :-1] != NEUTRAL), axis=1)
+    return cost, shifts, seqs
 
 
 def _gentle(n_accel: int) -> Cycle:
@@ -242,6 +251,45 @@ def test_a_shift_pays_only_when_it_is_held_long_enough(n_accel, shifts):
     np.testing.assert_array_equal(b.gear, gear[seq])
     assert b.shifts == shifts
     assert b.gear[0] == 5 and (shifts == 0 or b.gear[-1] == 4)
+
+
+def test_a_shift_cost_is_the_least_over_every_sequence_with_the_charge():
+    # the followable schedule (fuel_bound(..., shift_cost=)): the DP's sequence is the least of
+    # every sequence's fuel plus the charge per shift, and its fuel_kg that sequence's own fuel.
+    # On the known answer above (a gentle acceleration: one downshift to 4th pays, 3 s held) a
+    # charge larger than the downshift's gain keeps 5th; none gives the bound's answer
+    c = _gentle(3)
+    free = fuel_bound(c, DESIGN, "stock", "paper", substeps=1, held_slip=0)
+    cost, shifts_of, seqs = _every_sequence(c, "stock", "paper")
+    gain = float(np.min(cost[shifts_of == 0])) - free.fuel_kg      # what the downshift saves
+    assert free.shifts == 1 and gain > 0
+    gear = np.r_[np.arange(1, len(DESIGN.gear_ratios) + 1), 0]
+    for charge, shifts in ((0.0, 1), (0.5 * gain, 1), (2.0 * gain, 0)):
+        b = fuel_bound(c, DESIGN, "stock", "paper", substeps=1, held_slip=0, shift_cost=charge)
+        best = int(np.argmin(cost + charge * shifts_of))
+        fuel, seq = float(cost[best]), seqs[best]
+        assert b.fuel_kg == pytest.approx(fuel, rel=1e-12)
+        np.testing.assert_array_equal(b.gear, gear[seq])
+        assert b.shifts == shifts
+        assert b.fuel_kg >= free.fuel_kg * (1 - 1e-12)          # never below the bound
+        assert float(np.sum(b.rate * b.demand.h)) == pytest.approx(b.fuel_kg, rel=1e-12)
+
+
+def test_the_followable_schedule_locks_no_slower_than_asked_and_stays_above_the_bound():
+    # UDDS's first hill, realistic: with a lowest lock speed and a shift charge the schedule
+    # locks only at or above that speed, shifts less, and burns at least the bound's fuel (its
+    # own, the charges left out: the path's fuel summed step by step)
+    c = load_cycle("udds").segment(0.0, 130.0)
+    b = fuel_bound(c, DESIGN, "cvt", "realistic")
+    lock = 1.2 * DESIGN.engine.idle_speed
+    f = fuel_bound(c, DESIGN, "cvt", "realistic", lock_speed=lock, shift_cost=0.3e-3)
+    locked = f.mode == MODES.index("locked")
+    assert np.all(f.we[locked] >= lock * (1 - 1e-12))
+    assert np.any(b.we[b.mode == MODES.index("locked")] < lock)       # else nothing was checked
+    assert f.fuel_kg >= b.fuel_kg and f.shifts < b.shifts
+    assert float(np.sum(f.rate * f.demand.h)) == pytest.approx(f.fuel_kg, rel=1e-12)
+    with pytest.raises(ValueError, match="shift cost"):
+        fuel_bound(c, DESIGN, "cvt", "realistic", shift_cost=-1.0)
 
 
 def test_the_cvt_dp_is_the_least_over_every_sequence():

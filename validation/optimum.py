@@ -84,7 +84,7 @@ def _forward(job: tuple[str, float | None, str, str, str]) -> dict[str, object]:
                               "strategy": strategy, "config": config}
     ff = None
     if strategy == "optimal":
-        ff, b = optimal_feedforward(cycle, design, transmission, config)
+        ff, b, _ = optimal_feedforward(cycle, design, transmission, config)
         out["bound_l"] = b.fuel_l
     r = run_cycle(cycle, transmission, strategy, config, design, feedforward=ff)
     v = assess(r, driven_design(design, transmission, config))

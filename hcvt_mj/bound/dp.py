@@ -111,7 +111,7 @@ def engine_fuel(engine: Engine, we: ArrayLike, T: ArrayLike, h: ArrayLike) -> tu
 def optimise(we: Array, Te: Array, ok: NDArray[np.bool_], gear: NDArray, h: Array, t: Array,
              engine: Engine, substeps: int = 1,
              progress: Callable[[float, float], None] | None = None,
-             idling: NDArray[np.bool_] | None = None) -> Path:
+             idling: NDArray[np.bool_] | None = None, shift_cost: float = 0.0) -> Path:
     """The least-fuel sequence (module docstring) over steps i of length ``h[i]`` at times ``t[i]``
     (s, for messages and progress) and states s: ``we[i, s]``, ``Te[i, s]`` (the drive's torque at
     the gearbox input), ``ok[i, s]`` (the state can be in step i), ``gear[s]`` (the gear index of
@@ -123,7 +123,12 @@ def optimise(we: Array, Te: Array, ok: NDArray[np.bool_], gear: NDArray, h: Arra
     dE / (H we) in each substep. ``idling[i, s]``: in step i the state's clutch is open, its engine
     idling (a gear state below the idle speed with the wheels braked): the idle fuel, no flywheel
     exchange. ``progress(t, t_end)`` is called now and then. Infeasible if a decision step has no
-    state."""
+    state. ``shift_cost``: kg of fuel charged to each change between two different gears (not
+    into or out of neutral) on top of its flywheel's energy, what the forward car's declutched
+    shift costs it (:data:`hcvt_mj.bound.optimum.SHIFT_COST_KG`); 0 for the bound. The
+    path's ``fuel`` is its own fuel, without the charges (V less the charges of its shifts)."""
+    if not (shift_cost >= 0.0 and np.isfinite(shift_cost)):
+        raise ValueError(f"the shift cost must be a finite number >= 0 kg, got {shift_cost!r}")
     N, S = we.shape
     n = int(substeps)
     if n < 1 or N % n:
@@ -169,6 +174,9 @@ def optimise(we: Array, Te: Array, ok: NDArray[np.bool_], gear: NDArray, h: Arra
             fuel, _ = engine_fuel(engine, w[:, None, :], T, h2[k][:, None, None])
             fuel = np.where(idle3[k][:, drive][:, None, :], idle_fuel * h2[k][:, None, None], fuel)
             total_cost = V[prev][:, None] + fuel.sum(axis=0)
+            if shift_cost > 0.0:
+                gp, gc = gear[prev][:, None], gear[drive][None, :]
+                total_cost = total_cost + shift_cost * ((gp != gc) & (gp != NEUTRAL))
             j = np.argmin(total_cost, axis=0)
             V_new[drive] = total_cost[j, np.arange(drive.size)]
             back[k, drive] = prev[j]
@@ -191,6 +199,10 @@ def optimise(we: Array, Te: Array, ok: NDArray[np.bool_], gear: NDArray, h: Arra
     for k in range(K - 1, 0, -1):
         decided[k - 1] = back[k, decided[k]]
     fuel_total = float(V[decided[-1]])
+    if shift_cost > 0.0:          # the path's own fuel: V less the charges of its shifts
+        g = gear[decided]
+        fuel_total -= shift_cost * int(np.count_nonzero((g[1:] != g[:-1]) & (g[:-1] != NEUTRAL)
+                                                        & (g[1:] != NEUTRAL)))
     # the path's own engine torques and rates, step by step, as the recursion costed them
     state = np.repeat(decided, n)
     steps = np.arange(N)

@@ -133,10 +133,14 @@ def _drive(design: Design, transmission: str, losses, w: Array, T: Array, n_alph
 
 
 def states(design: Design, transmission: str, config: str, d: Demand, n_alpha: int,
-           fuel: FuelModel, held_slip: int = HELD_SLIP_SPEEDS) -> tuple[Array, ...]:
+           fuel: FuelModel, held_slip: int = HELD_SLIP_SPEEDS,
+           lock_speed: float | None = None) -> tuple[Array, ...]:
     """(we, Te, ok, gear, alpha, slip, idling) of every step x state (module docstring), the costs
-    at the steps' midpoints, the constraints there and at both ends; the last state is neutral."""
+    at the steps' midpoints, the constraints there and at both ends; the last state is neutral.
+    ``lock_speed``: rad/s, the lowest speed of a locked engine (None: the idle speed; below it
+    the clutch slips or is open, as below idle)."""
     e = design.engine
+    lo = e.idle_speed if lock_speed is None else max(float(lock_speed), e.idle_speed)
     losses = config_losses(config, design)
     we, Te, line_ok, gear, alpha_s = _drive(design, transmission, losses, d.w, d.T, n_alpha)
     moving = ~d.stopped[:, None]
@@ -144,8 +148,8 @@ def states(design: Design, transmission: str, config: str, d: Demand, n_alpha: i
 
     def allowed(we, Te, line_ok, T):
         """(locked, slipping in 1st, declutched) where the state can be at one point."""
-        locked = line_ok & (we >= e.idle_speed) & (we <= e.max_power_speed) & (Te <= fuel.full_load(we))
-        below = we < e.idle_speed
+        locked = line_ok & (we >= lo) & (we <= e.max_power_speed) & (Te <= fuel.full_load(we))
+        below = we < lo
         return locked, line_ok & below & first & (T[:, None] > 0.0), below & (T[:, None] <= 0.0)
 
     locked, slip, idling = allowed(we, Te, line_ok, d.T)
@@ -212,7 +216,8 @@ def _held_slip(e, fuel: FuelModel, d: Demand, we: Array, Te: Array, line_ok: NDA
 def fuel_bound(cycle: Cycle, design: Design, transmission: str = "cvt", config: str = "paper",
                n_alpha: int = N_ALPHA, substeps: int = SUBSTEPS,
                progress: Callable[[float, float], None] | None = None,
-               flywheel_returns: bool = True, held_slip: int = HELD_SLIP_SPEEDS) -> Bound:
+               flywheel_returns: bool = True, held_slip: int = HELD_SLIP_SPEEDS,
+               lock_speed: float | None = None, shift_cost: float = 0.0) -> Bound:
     """The least fuel ``design``'s car can burn on ``cycle`` (module docstring): ``transmission``
     ``cvt`` or ``stock``, ``config`` ``paper`` (ideal parts) or ``realistic`` (every loss);
     ``n_alpha`` strokes on the CVT's grid, ``substeps`` steps per schedule interval. ValueError
@@ -235,9 +240,10 @@ def fuel_bound(cycle: Cycle, design: Design, transmission: str = "cvt", config: 
     d = wheel_demand(cycle, design, substeps)
     fuel = FuelModel(design.engine)
     we, Te, ok, gear, alpha, slip, idling = states(design, transmission, config, d, n_alpha, fuel,
-                                                   held_slip)
+                                                   held_slip, lock_speed)
     engine = Engine(fuel, design.engine.inertia, design.engine.idle_speed, flywheel_returns)
-    path: Path = optimise(we, Te, ok, gear, d.h, d.t, engine, substeps, progress, idling)
+    path: Path = optimise(we, Te, ok, gear, d.h, d.t, engine, substeps, progress, idling,
+                          shift_cost)
     s, ks = path.state, np.arange(len(d))
     g = gear[s]
     mode = np.where(d.stopped, 0, np.where((g == NEUTRAL) | idling[ks, s], 1,

@@ -155,18 +155,39 @@ class _Progress:
         self.stream.flush()
 
 
+#: kg of fuel the followable schedule charges each gear change (:func:`optimal_feedforward`): what
+#: the forward car's declutched, rev-matched, slipped-in shift costs it beyond the flywheel's
+#: energy the bound already pays (docs/optimum.md, "The followable schedule", measured there)
+SHIFT_COST_KG = 0.0
+
+
+def followable_limits(design: Design) -> tuple[float, float]:
+    """(the lowest locked engine speed, rad/s; the fuel charged per shift, kg) of the schedule
+    the forward car follows: it declutches below the controller's ``NEUTRAL_MARGIN`` x idle, so
+    the schedule locks no slower than that with the efficient strategy's ``SPEED_BAND`` above it
+    (room for the car's stroke, a little off the schedule), and :data:`SHIFT_COST_KG` a shift."""
+    from hcvt_mj.scenarios.cycle import control as cc
+
+    return cc.NEUTRAL_MARGIN * (1.0 + cc.SPEED_BAND) * design.engine.idle_speed, SHIFT_COST_KG
+
+
 def optimal_feedforward(cycle: Cycle, design: Design, transmission: str, config: str):
-    """The ``optimal`` strategy's feed-forward (:mod:`hcvt_mj.bound.feedforward`) and the
-    bound it comes from (:func:`hcvt_mj.bound.optimum.fuel_bound` of ``design``'s car, before
-    :func:`hcvt_mj.paper.params.driven_design`: the bound takes the config's retrofit itself). Raises
-    :class:`hcvt_mj.bound.dp.Infeasible` where the bound finds no way through the cycle."""
+    """The ``optimal`` strategy's feed-forward (:mod:`hcvt_mj.bound.feedforward`), the bound
+    (:func:`hcvt_mj.bound.optimum.fuel_bound` of ``design``'s car, before
+    :func:`hcvt_mj.paper.params.driven_design`: the bound takes the config's retrofit itself; the
+    least any drive can burn, the figure every strategy is compared against) and the followable
+    schedule the feed-forward comes from (the same DP with :func:`followable_limits`: not a
+    bound; its fuel at or above the bound's). Raises :class:`hcvt_mj.bound.dp.Infeasible` where
+    the bound finds no way through the cycle."""
     from hcvt_mj.bound.feedforward import of_bound
     from hcvt_mj.scenarios.cycle import control as cc
 
     b = fuel_bound(cycle, design, transmission, config)
+    lock_speed, shift_cost = followable_limits(design)
+    f = fuel_bound(cycle, design, transmission, config, lock_speed=lock_speed, shift_cost=shift_cost)
     # a gear's spell between two of another shorter than the efficient strategy's least dwell
     # is not asked for (hcvt_mj.bound.feedforward: gear hunting)
-    return of_bound(b, design.engine.idle_speed, cc.HOLD_TIME), b
+    return of_bound(f, design.engine.idle_speed, cc.HOLD_TIME), b, f
 
 
 def optimal_first(strategy: str, cycle: Cycle, design: Design, transmission: str, config: str):
@@ -181,7 +202,7 @@ def optimal_first(strategy: str, cycle: Cycle, design: Design, transmission: str
     print(f"optimal: the fuel bound of this car on {cycle.name} first ({transmission} [{config}], "
           "hcvt cycle optimum; a few seconds) ...", flush=True)
     try:
-        ff, b = optimal_feedforward(cycle, design, transmission, config)
+        ff, b, f = optimal_feedforward(cycle, design, transmission, config)
     except Infeasible as e:
         print(f"error: the bound: {one_line(e)}", file=sys.stderr)
         return 3, None
@@ -189,7 +210,10 @@ def optimal_first(strategy: str, cycle: Cycle, design: Design, transmission: str
         print(f"error: {one_line(e)}", file=sys.stderr)
         return 1, None
     print(f"  bound {b.fuel_l:.3f} L ({b.mpg_us:.1f} mpg), {b.shifts} gear changes, in "
-          f"{b.wall_time:.1f} s; the drive follows its gears and engine speeds", flush=True)
+          f"{b.wall_time:.1f} s; the drive follows the schedule the car can follow, "
+          f"{f.fuel_l:.3f} L, {f.shifts} gear changes, in {f.wall_time:.1f} s (engine locked "
+          f"from {followable_limits(design)[0] * RPM:.0f} rpm, {followable_limits(design)[1] * 1e3:.2f} g "
+          "a shift; docs/optimum.md)", flush=True)
     return 0, ff
 
 
