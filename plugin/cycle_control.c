@@ -724,7 +724,12 @@ static Command Powertrain(const Cycle* c, mjtNum* s, mjtNum w, mjtNum we, mjtNum
   int state = (int)s[kSState];
   mjtNum Nt = c->gear[gear];
   mjtNum ratio_was = Ratio(c, s[kSAlpha], Nt);
-  if (state == kDrive || state == kNeutral || state == kLaunch) {
+  // the optimal strategy's stroke follows its (ramped) engine speed through a shift too, so the
+  // rev-match's target Nt w3 moves with it and the slip-in locks at the stroke the drive then
+  // holds: set once at the shift's start, the stroke jumped at the slip-in by up to 0.9 (the
+  // schedule's speed had moved on) and the lock jerked the line to Pmax (UDDS realistic: the
+  // relief valve after 3-4 and 4-5 upshifts)
+  if (state == kDrive || state == kNeutral || state == kLaunch || (state == kShift && Optimal(s))) {
     s[kSAlpha] = StrategyAlpha(c, s, c->cvt ? v / c->R : w, Nt);
   }
   mjtNum alpha = s[kSAlpha];

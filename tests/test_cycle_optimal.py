@@ -124,6 +124,32 @@ def test_the_feed_forward_of_a_bound_asks_gears_where_it_drives_and_holds_its_sp
     assert we.tolist() == [78.5, 78.5, 130.0, 160.0, 160.0, 160.0]
 
 
+def test_the_engine_speed_asked_moves_no_faster_than_its_rate():
+    """The ramped feed-forward (of_bound(..., rate)): from the idle speed it follows the steps'
+    speeds at most ``rate`` rad/s per s, reaches each as soon as that allows and holds it to its
+    step's end, moves toward it the whole step where it cannot; the gears are the steps' own."""
+    slip, locked = MODES.index("slip"), MODES.index("locked")
+    b = SimpleNamespace(demand=SimpleNamespace(t=np.arange(5) * 0.25 + 0.125, h=np.full(5, 0.25)),
+                        mode=np.array([slip, locked, locked, locked, locked]),
+                        gear=np.array([1, 2, 2, 3, 3]), we=np.array([100.0, 200.0, 200.0, 50.0, 60.0]),
+                        Te=np.full(5, 20.0))
+    rate = 150.0
+    ff = of_bound(b, 80.0, rate=rate)
+    step = of_bound(b, 80.0)
+    t = np.linspace(0.0, 1.25, 1251)
+    g, we = ff.at(t)
+    np.testing.assert_array_equal(g, step.at(t)[0])
+    # 1e-9: the speeds are interpolated, the rate is reached exactly on the slopes
+    assert np.all(np.abs(np.diff(we)) <= rate * np.diff(t) * (1 + 1e-9))
+    assert float(ff.at(0.0)[1]) == 80.0
+    assert float(ff.at(0.2)[1]) == pytest.approx(100.0, rel=1e-12)   # 20 rad/s in 0.133 s, held
+    assert float(ff.at(0.5)[1]) == pytest.approx(100.0 + rate * 0.25, rel=1e-12)   # on its way up
+    assert float(ff.at(0.75)[1]) == pytest.approx(100.0 + rate * 0.5, rel=1e-12)
+    assert float(ff.at(1.0)[1]) == pytest.approx(175.0 - rate * 0.25, rel=1e-12)   # turned down
+    # no rate: the steps' speeds as they are
+    assert step.knots is None and step.at(0.3)[1] == 200.0
+
+
 def test_a_short_spell_of_a_gear_between_two_of_another_is_not_asked_for():
     """Steps of 0.5 s: 2 (1 s) 3 (1 s) 2: the 3 asks for 2; 2 3 4 (a run going on) is kept; a
     spell as long as the least run is kept; steps with no gear asked stay so, inside a spell."""
@@ -152,15 +178,19 @@ def test_the_stock_trucks_optimal_drive_is_valid_and_within_1_percent_of_its_bou
 
 
 def test_the_cvts_optimal_drive_follows_the_bounds_gears_and_burns_no_less_than_it():
-    """UDDS 0-200 s, ideal parts: the CVT on its bound's schedule drives every gear the bound
-    drives in, and burns at least the bound's fuel (the bound is the least any drive of this car
-    can burn; measured 9.8 % above it, docs/optimum.md)."""
+    """UDDS 0-200 s, ideal parts: the CVT on the followable schedule drives every gear it asks
+    for, valid, and burns at least the bound's fuel (the bound is the least any drive of this
+    car can burn; docs/optimum.md)."""
     ff, b, _ = optimal_feedforward(SEGMENT, DESIGN, "cvt", "paper")
     r = run_cycle(SEGMENT, "cvt", "optimal", "paper", DESIGN, feedforward=ff)
     # less than 2 s outside the band in all, so no excursion the EPA's rule refuses (2 s or
     # longer); with the slip-in's torque ramp after a lock it leaves the band for 0.06 s
     assert r.figures["trace_outside_tolerance_s"] < 2.0
     assert r.figures["fuel_l"] >= b.fuel_l
+    # valid: the engine speed asked ramps (OOL_RATE) and the stroke follows it through a shift,
+    # so no lock after a shift jerks the rigid line past Pmax (it reached 4.4 x Pmax, the tyres
+    # 75 % slip on the whole cycle without them)
+    assert assess(r, driven_design(DESIGN, "cvt", "paper")).exit_status == 0
     asked = set(ff.gear[ff.gear >= 0].tolist())
     assert asked <= set(np.unique(r.columns["gear"]).astype(int).tolist())
 

@@ -37,18 +37,49 @@ NONE = -1                      # no gear asked
 @dataclass(frozen=True)
 class Feedforward:
     """The schedule (module docstring): the steps' start times ``start`` (s, rising), ``gear``
-    (0-based, :data:`NONE`) and ``we`` (rad/s), one entry per step."""
+    (0-based, :data:`NONE`) and ``we`` (rad/s), one entry per step; ``knots``: (times, speeds)
+    of the engine speed asked, piecewise linear (:func:`ramped`), or None: ``we`` step by step."""
 
     start: Array
     gear: NDArray[np.int64]
     we: Array
+    knots: tuple[Array, Array] | None = None
 
     def at(self, t) -> tuple[NDArray[np.int64], Array]:
-        """(gear, we) of the step that holds each time ``t`` (s; before the first step: the
-        first's, after the last: the last's)."""
-        i = np.clip(np.searchsorted(self.start, np.asarray(t, float), side="right") - 1,
-                    0, self.start.size - 1)
-        return self.gear[i], self.we[i]
+        """(gear, we) at each time ``t`` (s): the gear of the step that holds it (before the
+        first step: the first's, after the last: the last's), the engine speed on the knots
+        where there are (held at their ends), else the step's."""
+        t = np.asarray(t, float)
+        i = np.clip(np.searchsorted(self.start, t, side="right") - 1, 0, self.start.size - 1)
+        if self.knots is None:
+            return self.gear[i], self.we[i]
+        return self.gear[i], np.interp(t, *self.knots)
+
+
+def ramped(start: Array, we: Array, rate: float, we0: float) -> tuple[Array, Array]:
+    """The knots (times s, speeds rad/s) of an engine speed that follows the steps' speeds ``we``
+    (each from its step's ``start``) from ``we0`` at ``start[0]``, moving at most ``rate`` rad/s
+    per s: it reaches each step's speed as soon as that rate allows, or moves toward it for the
+    whole step. The schedule's speed jumps between its decision steps (the DP spreads the
+    flywheel's energy over a step, the car cannot jump); the car's stroke following a jump at
+    once asks the flywheel for more torque than the engine has, and the line takes the rest
+    (docs/optimum.md)."""
+    t_out, y_out = [float(start[0])], [float(we0)]
+    y = float(we0)
+    ends = np.r_[start[1:], start[-1] + (start[-1] - start[-2] if start.size > 1 else 1.0)]
+    for t0, t1, target in zip(start, ends, we):
+        d = float(target) - y
+        reach = abs(d) / rate if rate > 0 else np.inf
+        if reach < t1 - t0:               # there, then held to the step's end
+            y = float(target)
+            t_out.append(float(t0) + reach)
+            y_out.append(y)
+            t_out.append(float(t1))
+        else:
+            y += np.sign(d) * rate * (t1 - t0)
+            t_out.append(float(t1))
+        y_out.append(y)
+    return np.asarray(t_out), np.asarray(y_out)
 
 
 def without_blips(start: Array, gear: NDArray[np.int64], least_run: float) -> NDArray[np.int64]:
@@ -81,10 +112,13 @@ def without_blips(start: Array, gear: NDArray[np.int64], least_run: float) -> ND
     return g
 
 
-def of_bound(bound, idle_speed: float, least_run: float = 0.0) -> Feedforward:
+def of_bound(bound, idle_speed: float, least_run: float = 0.0,
+             rate: float | None = None) -> Feedforward:
     """The feed-forward of a :class:`hcvt_mj.bound.optimum.Bound` (module docstring);
     ``idle_speed``: rad/s, the engine speed asked before the bound's first driven step;
-    ``least_run``: s, the shortest spell of a gear between two of another (:func:`without_blips`)."""
+    ``least_run``: s, the shortest spell of a gear between two of another (:func:`without_blips`);
+    ``rate``: rad/s per s, the fastest the engine speed asked moves (:func:`ramped`; None: it
+    steps with the schedule)."""
     from hcvt_mj.bound.optimum import MODES
 
     d = bound.demand
@@ -94,4 +128,6 @@ def of_bound(bound, idle_speed: float, least_run: float = 0.0) -> Feedforward:
     last = np.maximum.accumulate(np.where(driven, np.arange(d.t.size), -1))
     we = np.where(last >= 0, bound.we[np.maximum(last, 0)], idle_speed)
     start = d.t - 0.5 * d.h
-    return Feedforward(start, without_blips(start, gear, least_run), we.astype(float))
+    we = we.astype(float)
+    knots = ramped(start, we, rate, idle_speed) if rate is not None else None
+    return Feedforward(start, without_blips(start, gear, least_run), we, knots)
