@@ -5,7 +5,8 @@ the CVT and the stock truck in both configs (``--quick``: the first 300 s of UDD
 config), each with its grids halved in turn: the CVT's stroke grid at half the spacing
 (2 n - 1 strokes) and the cost steps at half the length (twice the substeps). Each halving must
 move the bound by at most :data:`LIMIT`. Prints the bounds (L/100 km, mpg) and a PASS/FAIL line
-per check.
+per check. The same for the followable schedule the optimal strategy follows (the bound's DP with
+the forward car's limits, :func:`schedule_runs`): converged as the bound must be.
 
 And the forward MuJoCo car against its bound (:func:`forward_runs`, a process pool of
 :data:`WORKERS`): on UDDS and HWFET, both configs (``--quick``: the first 300 s of UDDS, realistic),
@@ -34,7 +35,9 @@ from validation import print_checks
 
 TITLE = "The fuel bound (dynamic programming): convergence"
 ABOUT = ("The least-fuel bound of `hcvt cycle optimum` on UDDS and HWFET, CVT and stock, with the "
-         "stroke grid's spacing and the cost steps halved in turn: how far each moves the bound. "
+         "stroke grid's spacing and the cost steps halved in turn: how far each moves the bound, "
+         "and the same for the followable schedule the optimal strategy follows (the bound's DP "
+         "with the forward car's lowest lock speed). "
          "Then the forward MuJoCo car against its bound: the optimal strategy (the bound's "
          "schedule as feed-forward) within 1 % of the bound's fuel, the CVT's efficient one "
          "within 3 %, each drive valid.")
@@ -53,20 +56,36 @@ FORWARD = (("cvt", "optimal", OPTIMAL_GOAL), ("cvt", "efficient", EFFICIENT_GOAL
            ("stock", "optimal", OPTIMAL_GOAL), ("stock", "paper", None))
 
 
-def runs(quick: bool = False) -> dict[tuple[str, str, str], tuple[Bound, Bound | None, Bound]]:
-    """(base, stroke grid halved (CVT only), steps halved) per (cycle, transmission, config)."""
+def runs(quick: bool = False, limits=None) -> dict[tuple[str, str, str], tuple[Bound, Bound | None, Bound]]:
+    """(base, stroke grid halved (CVT only), steps halved) per (cycle, transmission, config);
+    ``limits``: :func:`hcvt_mj.bound.optimum.fuel_bound`'s ``lock_speed`` and ``shift_cost``
+    (the followable schedule, :func:`schedule_runs`), none for the bound."""
     cycles = [load_cycle("udds").segment(0.0, 300.0)] if quick else [load_cycle("udds"),
                                                                        load_cycle("hwfet")]
     out = {}
     for cycle in cycles:
         for transmission, config in QUICK_DRIVES if quick else DRIVES:
             design = default_design(config)          # the config's own truck, as hcvt cycle's
-            base = fuel_bound(cycle, design, transmission, config)
-            alpha = (fuel_bound(cycle, design, transmission, config, n_alpha=2 * base.n_alpha - 1)
-                     if transmission == "cvt" else None)
-            steps = fuel_bound(cycle, design, transmission, config, substeps=2 * base.substeps)
+            extra = limits(design) if limits is not None else {}
+            base = fuel_bound(cycle, design, transmission, config, **extra)
+            alpha = (fuel_bound(cycle, design, transmission, config, n_alpha=2 * base.n_alpha - 1,
+                                **extra) if transmission == "cvt" else None)
+            steps = fuel_bound(cycle, design, transmission, config, substeps=2 * base.substeps,
+                               **extra)
             out[cycle.name, transmission, config] = (base, alpha, steps)
     return out
+
+
+def schedule_runs(quick: bool = False):
+    """:func:`runs` of the followable schedule the optimal strategy follows (the bound's DP with
+    :func:`hcvt_mj.scenarios.cycle.optimum.followable_limits`): converged as the bound must be."""
+    from hcvt_mj.scenarios.cycle.optimum import followable_limits
+
+    def limits(design):
+        lock_speed, shift_cost = followable_limits(design)
+        return {"lock_speed": lock_speed, "shift_cost": shift_cost}
+
+    return runs(quick, limits=limits)
 
 
 def _forward(job: tuple[str, float | None, str, str, str]) -> dict[str, object]:
@@ -142,22 +161,30 @@ def print_forward(rows: list[dict[str, object]]) -> None:
               f"{r['verdict']}", flush=True)
 
 
-def checks(quick: bool = False, results=None, forward=None) -> list[Check]:
-    """One check per drive and halved grid; the forward drives' checks (:func:`forward_checks`)."""
-    r = results or runs(quick)
-    src = "the project's convergence limit for the bound"
+def grid_checks(r, what: str = "bound", key: str = "") -> list[Check]:
+    """One check per drive and halved grid of :func:`runs`' results ``r`` (``what``: the bound
+    or the schedule, in the text; ``key``: after the drive in the check's key)."""
+    src = f"the project's convergence limit for the {what}"
     out = []
     for (cycle, transmission, config), (base, alpha, steps) in r.items():
         name = cycle.split("[")[0]
         if alpha is not None:
-            out.append(Check(f"optimum.{name}.{transmission}.{config}.stroke_grid",
+            out.append(Check(f"optimum.{name}.{transmission}.{config}{key}.stroke_grid",
                              f"{cycle} {transmission} {config}: stroke spacing halved "
-                             f"({base.n_alpha} -> {alpha.n_alpha}), |relative change of the bound|",
+                             f"({base.n_alpha} -> {alpha.n_alpha}), |relative change of the {what}|",
                              abs(alpha.fuel_kg / base.fuel_kg - 1.0), LIMIT, source=src))
-        out.append(Check(f"optimum.{name}.{transmission}.{config}.steps",
+        out.append(Check(f"optimum.{name}.{transmission}.{config}{key}.steps",
                          f"{cycle} {transmission} {config}: cost steps halved ({base.substeps} -> "
-                         f"{steps.substeps} per second), |relative change of the bound|",
+                         f"{steps.substeps} per second), |relative change of the {what}|",
                          abs(steps.fuel_kg / base.fuel_kg - 1.0), LIMIT, source=src))
+    return out
+
+
+def checks(quick: bool = False, results=None, forward=None, schedules=None) -> list[Check]:
+    """One check per drive and halved grid, of the bound and of the followable schedule
+    (:func:`schedule_runs`); the forward drives' checks (:func:`forward_checks`)."""
+    out = grid_checks(results or runs(quick))
+    out += grid_checks(schedules or schedule_runs(quick), "followable schedule", ".schedule")
     rows = forward if forward is not None else forward_runs(quick)
     print_forward(rows)
     return out + forward_checks(rows)
@@ -214,7 +241,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{cycle + ' ' + transmission + ' ' + config:34} {base.l_per_100km:9.3f} "
               f"{base.mpg_us:6.2f} {da:>10} {(steps.fuel_kg / base.fuel_kg - 1) * 100:+.3f} % "
               f"{base.wall_time:7.1f}")
-    return print_checks(checks(args.quick, results, forward_runs(args.quick)))
+    schedules = schedule_runs(args.quick)
+    for (cycle, transmission, config), (base, alpha, steps) in schedules.items():
+        da = f"{(alpha.fuel_kg / base.fuel_kg - 1) * 100:+.3f} %" if alpha is not None else "-"
+        print(f"{cycle + ' ' + transmission + ' ' + config + ' schedule':34} {base.l_per_100km:9.3f} "
+              f"{base.mpg_us:6.2f} {da:>10} {(steps.fuel_kg / base.fuel_kg - 1) * 100:+.3f} % "
+              f"{base.wall_time:7.1f}")
+    return print_checks(checks(args.quick, results, forward_runs(args.quick), schedules))
 
 
 if __name__ == "__main__":
