@@ -239,6 +239,7 @@ def test_the_cli_computes_the_bound_first_and_says_so(tmp_path, capsys, model):
     out = capsys.readouterr().out.splitlines()
     assert out[0].startswith("optimal: the fuel bound of this car on tiny first (stock [paper]")
     assert out[1].startswith("  bound ") and "gear changes, in" in out[1]
+    assert "the schedule the car can follow" in out[1]      # and its own fuel, not the bound's
     assert "[optimal, paper]" in out[2]
     assert status in (0, 3)              # the drive's verdict decides; here a bad input it is not
 

@@ -210,11 +210,12 @@ def optimal_first(strategy: str, cycle: Cycle, design: Design, transmission: str
     except ValueError as e:
         print(f"error: {one_line(e)}", file=sys.stderr)
         return 1, None
+    lock_speed, shift_cost = followable_limits(design)
+    charge = f"{shift_cost * 1e3:.2f} g charged a shift" if shift_cost > 0 else "no charge per shift"
     print(f"  bound {b.fuel_l:.3f} L ({b.mpg_us:.1f} mpg), {b.shifts} gear changes, in "
           f"{b.wall_time:.1f} s; the drive follows the schedule the car can follow, "
           f"{f.fuel_l:.3f} L, {f.shifts} gear changes, in {f.wall_time:.1f} s (engine locked "
-          f"from {followable_limits(design)[0] * RPM:.0f} rpm, {followable_limits(design)[1] * 1e3:.2f} g "
-          "a shift; docs/optimum.md)", flush=True)
+          f"from {lock_speed * RPM:.0f} rpm, {charge}; docs/optimum.md)", flush=True)
     return 0, ff
 
 
