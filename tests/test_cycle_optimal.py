@@ -108,20 +108,25 @@ def test_no_gear_asked_keeps_the_present_one_and_rest_takes_full_stroke():
 
 
 def test_the_feed_forward_of_a_bound_asks_gears_where_it_drives_and_holds_its_speed_elsewhere():
-    """A four-step bound: stop, slip in 1st, locked in 3rd, braking in 3rd (negative torque):
-    gears asked only where the engine drives, the engine speed held from the last such step."""
+    """A five-step bound: stop, slip in 1st, locked in 3rd, braking in 3rd (negative torque),
+    neutral: gears asked only where the engine drives, the engine speed the bound's wherever its
+    clutch is engaged (braking too: above the fuel cut's speed it burns nothing) and held from
+    the last such step elsewhere."""
     slip, locked, stop = MODES.index("slip"), MODES.index("locked"), MODES.index("stop")
-    b = SimpleNamespace(demand=SimpleNamespace(t=np.array([0.125, 0.375, 0.625, 0.875]),
-                                               h=np.full(4, 0.25)),
-                        mode=np.array([stop, slip, locked, locked]), gear=np.array([0, 1, 3, 3]),
-                        we=np.array([78.0, 130.0, 160.0, 250.0]), Te=np.array([0.0, 50.0, 20.0, -10.0]))
+    neutral = MODES.index("neutral")
+    b = SimpleNamespace(demand=SimpleNamespace(t=np.array([0.125, 0.375, 0.625, 0.875, 1.125]),
+                                               h=np.full(5, 0.25)),
+                        mode=np.array([stop, slip, locked, locked, neutral]),
+                        gear=np.array([0, 1, 3, 3, 0]),
+                        we=np.array([78.0, 130.0, 160.0, 250.0, 78.0]),
+                        Te=np.array([0.0, 50.0, 20.0, -10.0, 0.0]))
     ff = of_bound(b, 78.5)
-    assert ff.gear.tolist() == [NONE, 0, 2, NONE]
-    assert ff.we.tolist() == [78.5, 130.0, 160.0, 160.0]
+    assert ff.gear.tolist() == [NONE, 0, 2, NONE, NONE]
+    assert ff.we.tolist() == [78.5, 130.0, 160.0, 250.0, 250.0]
     # each time in the step that holds it, before and after the schedule its ends
-    g, we = ff.at([-1.0, 0.0, 0.3, 0.5, 0.74, 9.0])
-    assert g.tolist() == [NONE, NONE, 0, 2, 2, NONE]
-    assert we.tolist() == [78.5, 78.5, 130.0, 160.0, 160.0, 160.0]
+    g, we = ff.at([-1.0, 0.0, 0.3, 0.5, 0.74, 0.8, 9.0])
+    assert g.tolist() == [NONE, NONE, 0, 2, 2, NONE, NONE]
+    assert we.tolist() == [78.5, 78.5, 130.0, 160.0, 160.0, 250.0, 250.0]
 
 
 def test_the_engine_speed_asked_moves_no_faster_than_its_rate():

@@ -9,9 +9,11 @@ cycle: per bound step (its ``h``, 0.25 s on the EPA cycles) a gear and an engine
   slipping, the engine's torque positive), -1 where it is declutched, stopped or braking: no gear
   asked, the car keeps its own (a gear the bound takes to brake in costs the car a declutched
   shift for no fuel: the fuel is cut either way);
-* ``we``: the engine speed (rad/s) where the bound drives; elsewhere the
-  last driven step's (held: the CVT's stroke keeps the engine where it was while the car slows in
-  gear), the idle speed before the first. The CVT's stroke is the one that puts the engine at
+* ``we``: the engine speed (rad/s) where the bound's clutch is engaged (it drives, or brakes on
+  the engine: above the fuel cut's speed the engine burns nothing there, and the car held at
+  the last driven speed, below the cut, burned 29-35 g of UDDS's 620-800 g while braking);
+  elsewhere the last such step's (held: the CVT's stroke keeps the engine where it was while the
+  car slows in gear), the idle speed before the first. The CVT's stroke is the one that puts the engine at
   ``we`` at the car's own wheel speed (Eq. 26), so a car a little off the schedule's speed still
   runs its engine at the bound's speed (and torque, within the driver's demand).
 
@@ -124,8 +126,11 @@ def of_bound(bound, idle_speed: float, least_run: float = 0.0,
     d = bound.demand
     driven = (bound.mode >= MODES.index("slip")) & (bound.Te > 0.0)
     gear = np.where(driven & (bound.gear > 0), bound.gear - 1, NONE).astype(np.int64)
-    # the last driven step's engine speed, held where the bound does not drive
-    last = np.maximum.accumulate(np.where(driven, np.arange(d.t.size), -1))
+    # the bound's engine speed wherever its clutch is engaged (driving, or braking on the engine:
+    # above the fuel cut's speed it burns nothing there, the car held below it burned), the last
+    # such step's held elsewhere
+    engaged = driven | (bound.mode == MODES.index("locked"))
+    last = np.maximum.accumulate(np.where(engaged, np.arange(d.t.size), -1))
     we = np.where(last >= 0, bound.we[np.maximum(last, 0)], idle_speed)
     start = d.t - 0.5 * d.h
     we = we.astype(float)
