@@ -235,16 +235,16 @@ def main(argv: list[str] | None = None) -> int:
     if args.studies:
         studies()
     results = runs(args.quick)
-    print(f"{'drive':34} {'L/100 km':>9} {'mpg':>6} {'strokes/2':>10} {'steps/2':>9} {'wall s':>7}")
+    print(f"{'drive':44} {'L/100 km':>9} {'mpg':>6} {'strokes/2':>10} {'steps/2':>9} {'wall s':>7}")
     for (cycle, transmission, config), (base, alpha, steps) in results.items():
         da = f"{(alpha.fuel_kg / base.fuel_kg - 1) * 100:+.3f} %" if alpha is not None else "-"
-        print(f"{cycle + ' ' + transmission + ' ' + config:34} {base.l_per_100km:9.3f} "
+        print(f"{cycle + ' ' + transmission + ' ' + config:44} {base.l_per_100km:9.3f} "
               f"{base.mpg_us:6.2f} {da:>10} {(steps.fuel_kg / base.fuel_kg - 1) * 100:+.3f} % "
               f"{base.wall_time:7.1f}")
     schedules = schedule_runs(args.quick)
     for (cycle, transmission, config), (base, alpha, steps) in schedules.items():
         da = f"{(alpha.fuel_kg / base.fuel_kg - 1) * 100:+.3f} %" if alpha is not None else "-"
-        print(f"{cycle + ' ' + transmission + ' ' + config + ' schedule':34} {base.l_per_100km:9.3f} "
+        print(f"{cycle + ' ' + transmission + ' ' + config + ' schedule':44} {base.l_per_100km:9.3f} "
               f"{base.mpg_us:6.2f} {da:>10} {(steps.fuel_kg / base.fuel_kg - 1) * 100:+.3f} % "
               f"{base.wall_time:7.1f}")
     return print_checks(checks(args.quick, results, forward_runs(args.quick), schedules))
