@@ -108,20 +108,51 @@ def test_no_gear_asked_keeps_the_present_one_and_rest_takes_full_stroke():
 
 
 def test_the_feed_forward_of_a_bound_asks_gears_where_it_drives_and_holds_its_speed_elsewhere():
-    """A four-step bound: stop, slip in 1st, locked in 3rd, braking in 3rd (negative torque):
-    gears asked only where the engine drives, the engine speed held from the last such step."""
+    """A five-step bound: stop, slip in 1st, locked in 3rd, braking in 3rd (negative torque),
+    neutral: gears asked only where the engine drives, the engine speed the bound's wherever its
+    clutch is engaged (braking too: above the fuel cut's speed it burns nothing) and held from
+    the last such step elsewhere."""
     slip, locked, stop = MODES.index("slip"), MODES.index("locked"), MODES.index("stop")
-    b = SimpleNamespace(demand=SimpleNamespace(t=np.array([0.125, 0.375, 0.625, 0.875]),
-                                               h=np.full(4, 0.25)),
-                        mode=np.array([stop, slip, locked, locked]), gear=np.array([0, 1, 3, 3]),
-                        we=np.array([78.0, 130.0, 160.0, 250.0]), Te=np.array([0.0, 50.0, 20.0, -10.0]))
+    neutral = MODES.index("neutral")
+    b = SimpleNamespace(demand=SimpleNamespace(t=np.array([0.125, 0.375, 0.625, 0.875, 1.125]),
+                                               h=np.full(5, 0.25)),
+                        mode=np.array([stop, slip, locked, locked, neutral]),
+                        gear=np.array([0, 1, 3, 3, 0]),
+                        we=np.array([78.0, 130.0, 160.0, 250.0, 78.0]),
+                        Te=np.array([0.0, 50.0, 20.0, -10.0, 0.0]))
     ff = of_bound(b, 78.5)
-    assert ff.gear.tolist() == [NONE, 0, 2, NONE]
-    assert ff.we.tolist() == [78.5, 130.0, 160.0, 160.0]
+    assert ff.gear.tolist() == [NONE, 0, 2, NONE, NONE]
+    assert ff.we.tolist() == [78.5, 130.0, 160.0, 250.0, 250.0]
     # each time in the step that holds it, before and after the schedule its ends
-    g, we = ff.at([-1.0, 0.0, 0.3, 0.5, 0.74, 9.0])
-    assert g.tolist() == [NONE, NONE, 0, 2, 2, NONE]
-    assert we.tolist() == [78.5, 78.5, 130.0, 160.0, 160.0, 160.0]
+    g, we = ff.at([-1.0, 0.0, 0.3, 0.5, 0.74, 0.8, 9.0])
+    assert g.tolist() == [NONE, NONE, 0, 2, 2, NONE, NONE]
+    assert we.tolist() == [78.5, 78.5, 130.0, 160.0, 160.0, 250.0, 250.0]
+
+
+def test_the_engine_speed_asked_moves_no_faster_than_its_rate():
+    """The ramped feed-forward (of_bound(..., rate)): from the idle speed it follows the steps'
+    speeds at most ``rate`` rad/s per s, reaches each as soon as that allows and holds it to its
+    step's end, moves toward it the whole step where it cannot; the gears are the steps' own."""
+    slip, locked = MODES.index("slip"), MODES.index("locked")
+    b = SimpleNamespace(demand=SimpleNamespace(t=np.arange(5) * 0.25 + 0.125, h=np.full(5, 0.25)),
+                        mode=np.array([slip, locked, locked, locked, locked]),
+                        gear=np.array([1, 2, 2, 3, 3]), we=np.array([100.0, 200.0, 200.0, 50.0, 60.0]),
+                        Te=np.full(5, 20.0))
+    rate = 150.0
+    ff = of_bound(b, 80.0, rate=rate)
+    step = of_bound(b, 80.0)
+    t = np.linspace(0.0, 1.25, 1251)
+    g, we = ff.at(t)
+    np.testing.assert_array_equal(g, step.at(t)[0])
+    # 1e-9: the speeds are interpolated, the rate is reached exactly on the slopes
+    assert np.all(np.abs(np.diff(we)) <= rate * np.diff(t) * (1 + 1e-9))
+    assert float(ff.at(0.0)[1]) == 80.0
+    assert float(ff.at(0.2)[1]) == pytest.approx(100.0, rel=1e-12)   # 20 rad/s in 0.133 s, held
+    assert float(ff.at(0.5)[1]) == pytest.approx(100.0 + rate * 0.25, rel=1e-12)   # on its way up
+    assert float(ff.at(0.75)[1]) == pytest.approx(100.0 + rate * 0.5, rel=1e-12)
+    assert float(ff.at(1.0)[1]) == pytest.approx(175.0 - rate * 0.25, rel=1e-12)   # turned down
+    # no rate: the steps' speeds as they are
+    assert step.knots is None and step.at(0.3)[1] == 200.0
 
 
 def test_a_short_spell_of_a_gear_between_two_of_another_is_not_asked_for():
@@ -143,7 +174,7 @@ def test_the_stock_trucks_optimal_drive_is_valid_and_within_1_percent_of_its_bou
     """UDDS 0-200 s, ideal parts: the stock truck on its bound's gears (27 gear changes, the
     bound's 42) valid and within 1 % of the bound's fuel (measured 0.73 %; 1 %: the goal of the
     whole cycles in validation/optimum.py, which the bound's missing shift gaps must fit in)."""
-    ff, b = optimal_feedforward(SEGMENT, DESIGN, "stock", "paper")
+    ff, b, _ = optimal_feedforward(SEGMENT, DESIGN, "stock", "paper")
     r = run_cycle(SEGMENT, "stock", "optimal", "paper", DESIGN, feedforward=ff)
     assert r.strategy == "optimal"
     assert assess(r, driven_design(DESIGN, "stock", "paper")).exit_status == 0
@@ -152,15 +183,19 @@ def test_the_stock_trucks_optimal_drive_is_valid_and_within_1_percent_of_its_bou
 
 
 def test_the_cvts_optimal_drive_follows_the_bounds_gears_and_burns_no_less_than_it():
-    """UDDS 0-200 s, ideal parts: the CVT on its bound's schedule drives every gear the bound
-    drives in, and burns at least the bound's fuel (the bound is the least any drive of this car
-    can burn; measured 9.8 % above it, docs/optimum.md)."""
-    ff, b = optimal_feedforward(SEGMENT, DESIGN, "cvt", "paper")
+    """UDDS 0-200 s, ideal parts: the CVT on the followable schedule drives every gear it asks
+    for, valid, and burns at least the bound's fuel (the bound is the least any drive of this
+    car can burn; docs/optimum.md)."""
+    ff, b, _ = optimal_feedforward(SEGMENT, DESIGN, "cvt", "paper")
     r = run_cycle(SEGMENT, "cvt", "optimal", "paper", DESIGN, feedforward=ff)
     # less than 2 s outside the band in all, so no excursion the EPA's rule refuses (2 s or
     # longer); with the slip-in's torque ramp after a lock it leaves the band for 0.06 s
     assert r.figures["trace_outside_tolerance_s"] < 2.0
     assert r.figures["fuel_l"] >= b.fuel_l
+    # valid: the engine speed asked ramps (OOL_RATE) and the stroke follows it through a shift,
+    # so no lock after a shift jerks the rigid line past Pmax (it reached 4.4 x Pmax, the tyres
+    # 75 % slip on the whole cycle without them)
+    assert assess(r, driven_design(DESIGN, "cvt", "paper")).exit_status == 0
     asked = set(ff.gear[ff.gear >= 0].tolist())
     assert asked <= set(np.unique(r.columns["gear"]).astype(int).tolist())
 
@@ -209,6 +244,7 @@ def test_the_cli_computes_the_bound_first_and_says_so(tmp_path, capsys, model):
     out = capsys.readouterr().out.splitlines()
     assert out[0].startswith("optimal: the fuel bound of this car on tiny first (stock [paper]")
     assert out[1].startswith("  bound ") and "gear changes, in" in out[1]
+    assert "the schedule the car can follow" in out[1]      # and its own fuel, not the bound's
     assert "[optimal, paper]" in out[2]
     assert status in (0, 3)              # the drive's verdict decides; here a bad input it is not
 
