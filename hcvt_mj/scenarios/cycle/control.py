@@ -135,8 +135,13 @@ W_FLOOR = 1100.0 * RPM     # rad/s, the lowest target speed
 # line (MuJoCo UDDS, paper config: 1.03-1.07 Pmax after six launches, outside validity); taken
 # at once, the UDDS peak is 0.87 Pmax (paper config) and 0.90 Pmax (realistic), and the twin's
 # time short of the demand on UDDS fell from 21 to 8 s (paper) and 58 to 19 s (realistic), for
-# 0.4 % more fuel on the twin (paper config)
-POWER_TIME = 1.0
+# 0.4 % more fuel on the twin (paper config). The fall's low-pass was 1 s; over 0.1 s (ten
+# control periods) the target leaves a fallen power's speed sooner, and the MuJoCo car burned
+# less on every drive (`hcvt cycle CYCLE --strategy efficient [--config realistic]`): UDDS 0.8130
+# -> 0.8082 L (paper config), 1.0728 -> 1.0696 L (realistic), HWFET 0.9160 -> 0.9154 L and
+# 1.3392 -> 1.3361 L, all valid (0.5 s: UDDS 0.8103 / 1.0712 L; 2 s: 0.8163 / 1.0775 L); the
+# UDDS gear changes rose from 149 / 156 to 152 / 172
+POWER_TIME = 0.1
 HOLD_TIME = 3.0            # s, a shift back waits this long after the last shift (no hunting)
 SPEED_BAND = 0.05          # the engine within 5 % of the target speed: no shift
 OOL_POWER_STEP = 500.0     # W, the optimal line's table: one speed per this much power
