@@ -582,6 +582,8 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
         # plus J w ratio', within the full load; the wheels get the rest through the line)
         et = eta[gear, cols]
         we_f = np.maximum(we_kin, c.launch_speed[0])
+        if lau0.any():            # slipping: the engine held at its launch speed gives its full load there
+            we_f = np.where(mode == LAUNCH, np.maximum(w_launch, we_kin), we_f)
         locked = mode == DRIVE
         spin = (np.where(locked & locked_was & (gear == gear_was), Je * wd * (ratio - ratio_was) / dt, 0.0)
                 if st.cvt else 0.0)                   # the stock truck's ratio is its gear's
