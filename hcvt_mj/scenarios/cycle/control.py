@@ -127,13 +127,14 @@ P_MARGIN = 0.95            # the CVT's torque cap at this x Pmax: room for the w
 # launch the car kept 1st to 2834 rpm (paper config, UDDS 408 s) where the line asked about 2000,
 # and slowing down it kept a gear whose stroke had run out until the engine fell below the
 # neutral margin and declutched (idling, where a lower gear keeps it on its fuel cut).
-# rad/s per s. It was 150; at 40 the target follows the line's jumps with the power more slowly
-# (less of the flywheel's swing, fewer shifts) and the MuJoCo car burned less on UDDS (with the
-# 0.1 s filter, `hcvt cycle udds --strategy efficient [--config realistic]`): 0.8082 -> 0.8055 L
-# (paper config), 1.0696 -> 1.0585 L (realistic); HWFET 0.9154 -> 0.9155 L, 1.3361 -> 1.3385 L;
-# all valid (75: UDDS 0.8056 / 1.0628 L; 20: 0.8076 / 1.0545 L; 300: the paper drive outside
-# validity)
-OOL_RATE = 40.0
+# rad/s per s. A slower target follows the line's jumps with the power with fewer shifts and
+# burned less on UDDS (with the 0.1 s filter, `hcvt cycle udds --strategy efficient [--config
+# realistic]`: 150 0.8082 / 1.0696 L, 75 0.8056 / 1.0628, 40 0.8055 / 1.0585, paper / realistic
+# config, all valid), but below 150 the car's positive tyre work falls short of Eq. 1's on its own
+# trace by more than the 1 % the energy accounting allows (UDDS 0-130 s, paper config: -0.50 % at
+# 150, -0.76 % at 100, -0.93 % at 75, -1.03 % at 40; tests/test_cycle.py), which is not
+# understood; so 150 stays until it is (300: the paper drive outside validity)
+OOL_RATE = 150.0
 W_FLOOR = 1100.0 * RPM     # rad/s, the lowest target speed
 # s, low-pass of a falling power the driver asks for; a rising one is taken at once. With the
 # rise low-passed too, the target lagged each launch's demand: the gear went up into 2nd at 1100

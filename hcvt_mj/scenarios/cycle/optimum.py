@@ -185,7 +185,7 @@ def optimal_feedforward(cycle: Cycle, design: Design, transmission: str, config:
     b = fuel_bound(cycle, design, transmission, config)
     lock_speed, shift_cost = followable_limits(design)
     f = fuel_bound(cycle, design, transmission, config, lock_speed=lock_speed, shift_cost=shift_cost)
-    # a gear's spell between two of another shorter than the efficient strategy's least dwell
+    # a gear's spell between two of another shorter than the efficient strategy's hold (HOLD_TIME)
     # is not asked for (hcvt_mj.bound.feedforward: gear hunting); the engine speed asked moves
     # no faster than the efficient strategy's target (OOL_RATE, whose drives stay within Pmax)
     return of_bound(f, design.engine.idle_speed, cc.HOLD_TIME, cc.OOL_RATE), b, f
