@@ -470,13 +470,16 @@ def test_a_slipping_launch_gives_the_full_load_at_the_engines_launch_speed():
     """The plugin holds the launching engine at its launch speed (LaunchSpeed: at least the speed
     whose full load gives the clutch's demand), so the engine can give the full load there, not
     the full load at the gearbox side's slower speed (57 N m at 1211 rpm on the scaled map).
-    HWFET's first 30 s, the efficient CVT with every loss on the EPA-style truck: the MuJoCo car
-    stays within the EPA's band (its drive is valid); the twin whose launch was held to the
-    gearbox side's full load locked at 7.6 s and fell 7 km/h behind (3.1 s outside the band)."""
-    from hcvt_mj.paper.params import RANGER_EPA_TOML, load_design
+    HWFET's first 30 s, the efficient CVT with every loss on the EPA-style truck, its target
+    slewing at 40 rad/s^2 (a setting tried for the strategy, where the car leans on the launch
+    most): the MuJoCo car's drive stays within the EPA's band; the twin whose launch was held to
+    the gearbox side's full load locked at 7.6 s and fell 7 km/h behind (3.1 s outside the band)."""
+    from hcvt_mj.paper.params import RANGER_EPA_TOML, driven_design, load_design
     from hcvt_mj.scenarios.cycle.twin import verdict
 
     truck = load_design(RANGER_EPA_TOML)
     hwfet = load_cycle("hwfet").segment(0.0, 30.0)
-    r = run_twin(hwfet, [truck], "cvt", "efficient", "realistic")
+    ds = DesignSet.of([driven_design(truck, "cvt", "realistic")])
+    slow = dc.replace(controls(ds.base), ool_rate=40.0)
+    r = drive(hwfet, ds, "cvt", "efficient", "realistic", controls=slow)
     assert "trace_missed" not in {f.name for f in verdict(r, truck, cycle=hwfet).flags}
