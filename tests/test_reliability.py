@@ -212,6 +212,9 @@ def test_a_bad_vehicle_file_is_one_line_and_status_1(name, tmp_path, capsys):
     (["--road-friction", "-1"], "the road friction must be a positive number"),
     (["--road-friction", "5"], "road friction = 5 is outside"),
     (["--duration", "1000"], "duration must be in"),
+    # a negative duration is refused before the step count, which it would otherwise defeat
+    # (hypothesis found --duration -1 --dt 1e-300 reaching the couplings' 1 / dt^2)
+    (["--duration", "-1", "--dt", "1e-300"], "duration must be in"),
 ])
 def test_a_bad_command_line_is_one_line_and_status_1(args, text, tmp_path, capsys):
     if args[0] == "--out" and not Path("/dev/full").exists():

@@ -701,6 +701,10 @@ def checked_ramp_model(config: Config, design: Design, *, dt: float | None = Non
 
     dt = TIMESTEPS[config] if dt is None else dt
     full = RAMP_DURATION * design.nominal.tau
+    # the duration first: a negative one would hide an absurd timestep from the step count
+    # (--duration -1 --dt 1e-300 reached the couplings' 1 / dt^2)
+    if duration is not None and not 0 < duration <= full:
+        raise ValueError(f"--duration must be in (0, {full:g}] s, got {duration:g}")
     stability.check_step_count((full if duration is None else duration) + PREROLL, dt)
     model = stability.checked_model(
         lambda: build_ramp_model(config, design, dt, engine, edit=edit, losses=losses), CONTROL_DT)
@@ -710,8 +714,6 @@ def checked_ramp_model(config: Config, design: Design, *, dt: float | None = Non
         c = config_values(model)
         forced = plausibility.refuse(plausibility.check_line(c["beta"], c["V0"]), force)
     control_steps(model.opt.timestep)
-    if duration is not None and not 0 < duration <= full:
-        raise ValueError(f"--duration must be in (0, {full:g}] s, got {duration:g}")
     return model, forced
 
 
