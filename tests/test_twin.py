@@ -438,13 +438,14 @@ def test_a_shift_is_declutched_for_the_plugins_gap():
 
 
 @pytest.mark.parametrize("config", ["paper", "realistic"])
-def test_a_cvt_launch_at_its_torque_cap_locks_at_the_capped_demands_speed(config):
+def test_a_cvt_launch_at_its_torque_cap_slips_below_the_capped_demands_speed(config):
     """The plugin's kLaunch asks the clutch for the driver's wheel torque within the CVT's cap
     (T_wheels_max, the line at P_MARGIN Pmax) through the ratio: far behind a schedule no truck
     can follow (0-100 km/h in 5 s), its driver asking for several times the cap, the efficient
-    strategy's launch slips only while the gearbox side (the kinematic speed at the step's
-    start, the decision's) is below the launch speed of the capped demand, and then locks (the
-    twin held its launch to 4850-4980 rpm before, the uncapped demand's speed)."""
+    strategy's slipping engine stays at or below the launch speed of the capped demand (the
+    twin held its launch to 4850-4980 rpm before, the uncapped demand's speed), the gearbox side
+    below it too, and the clutch locks where the engine has come down to the gearbox side's
+    speed (SlipInLocks), below 2500 rpm."""
     from hcvt_mj.paper.params import driven_design
     from hcvt_mj.twin.forward import LAUNCH, _capacity, launch_speed
 
@@ -461,9 +462,43 @@ def test_a_cvt_launch_at_its_torque_cap_locks_at_the_capped_demands_speed(config
     demand = np.minimum(T_cap / ratio, c.clutch_launch_max * e.max_torque)
     speed = launch_speed(c, e.max_torque, e.idle_speed, False, demand, 0.0)
     slipping = s["state"][:k, 0] == LAUNCH
-    assert slipping.sum() >= 10                                   # a launch of a second or more
+    assert slipping.sum() >= 5                                    # a launch of half a second or more
     assert np.all(we_kin[:k][slipping] < speed[:k][slipping])
-    assert we_kin[k] >= speed[k] - c.slip_lock and we_kin[k] < 2500.0 * cc.RPM
+    # the idle loop's overshoot (IDLE_KP, IDLE_KI: damping 0.71, 4.3 % at most)
+    assert np.all(s["we"][:k, 0][slipping] <= 1.043 * speed[:k][slipping])
+    assert s["we"][k - 1, 0] - we_kin[k] < c.slip_lock and we_kin[k] < 2500.0 * cc.RPM
+
+
+@pytest.mark.parametrize("config", ["paper", "realistic"])
+def test_a_hard_launch_s_engine_sags_as_the_mujoco_car_s_does(config):
+    """The same hard launch in both models: the slipping clutch passes its capacity whatever the
+    engine gives, and the scaled map's full load at low speed (57 N m up to 1211 rpm) is below
+    it, so the MuJoCo car's engine sags below the launch line's lowest speed (1200 rpm) until the
+    clutch locks. The twin's does the same (it held the launch speed before, so that on US06 its
+    engine ran 300-500 rpm slower than the MuJoCo car's after each hard launch, from a later lock
+    in a higher gear: -2.7 % fuel, the efficient CVT, paper config): its lowest slipping speed
+    after the spin-up within 50 rpm of the MuJoCo car's (the car's samples are 0.01 s apart, the twin's 0.1 s: a
+    lowest point between them) and its lock within 0.3 s (three twin steps: its decisions at the
+    steps' starts, the MuJoCo drive line's own inertia in the realistic config)."""
+    from hcvt_mj.scenarios.cycle.drive import run_cycle
+    from hcvt_mj.twin.forward import LAUNCH
+
+    hard = Cycle("hard", np.array([0.0, 2.0, 7.0, 30.0]), np.array([0.0, 0.0, 27.8, 27.8]), "test")
+    mj = run_cycle(hard, "cvt", "efficient", config, DESIGN).columns
+    t, st, we = (np.asarray(mj[k]) for k in ("t", "state", "we"))
+    first = int(np.argmax(st == cc.STATES.index("launch")))
+    lock_mj = int(first + np.argmax(st[first:] == cc.STATES.index("drive")))
+    s = run_twin(hard, [DESIGN], "cvt", "efficient", config, series=True).series
+    k = int(np.argmax(s["state"][:, 0] == DRIVE))
+    slipping = s["state"][:k, 0] == LAUNCH
+    def sag(x):                     # the lowest speed after the spin-up's peak
+        return x[int(np.argmax(x)):].min()
+
+    low_mj, low_tw = sag(we[first:lock_mj]), sag(s["we"][:k, 0][slipping])
+    assert low_mj < 1200.0 * cc.RPM and low_tw < 1200.0 * cc.RPM
+    assert abs(low_tw - low_mj) < 50.0 * cc.RPM
+    # the twin's lock: at the start of its first step in drive
+    assert abs((s["t"][k, 0] - 0.05) - t[lock_mj]) < 0.3
 
 
 def test_a_slipping_launch_gives_the_full_load_at_the_engines_launch_speed():
@@ -483,3 +518,63 @@ def test_a_slipping_launch_gives_the_full_load_at_the_engines_launch_speed():
     slow = dc.replace(controls(ds.base), ool_rate=40.0)
     r = drive(hwfet, ds, "cvt", "efficient", "realistic", controls=slow)
     assert "trace_missed" not in {f.name for f in verdict(r, truck, cycle=hwfet).flags}
+
+
+def _slip(x0, w_gearbox, asked, steps: int = 1):
+    """The twin's slipping engine (_slipping_engine) from ``x0`` (rad/s, each entry a design) at
+    the gearbox side's ``w_gearbox`` with the clutch's demand ``asked`` (N m, no slew: the stock
+    truck's), over ``steps`` twin steps of ten controller periods: (speed, mean torque) per step."""
+    from hcvt_mj.twin.forward import _slipping_engine
+
+    c, e = CONTROLS, DESIGN.engine
+    Tm = e.motoring_mep * e.displacement / (4.0 * np.pi)
+    x, integral = np.asarray(x0, float), np.zeros(len(x0))
+    n = len(x0)
+    out = []
+    for _ in range(steps):
+        x, integral, Te, _clutch = _slipping_engine(
+            c, np.ones(n, bool), x, integral, np.asarray(w_gearbox, float), np.asarray(asked, float),
+            np.zeros(n), np.inf, c.control_dt, 10, e.inertia, Tm, e.max_torque, e.idle_speed,
+            np.zeros(n, bool))
+        out.append((x.copy(), Te.copy()))
+    return out
+
+
+def test_a_slipping_engine_short_of_the_clutchs_capacity_sags_and_stops_at_the_gearbox_side():
+    """The plugin's kLaunch: the clutch passes its capacity whatever the engine gives, so where
+    the full load is below it the flywheel pays the difference, J dwe/dt = full load - capacity
+    (the idle loop asks for more and is clipped at the full load), down to the gearbox side's
+    speed (the lock), never below it. At 3200 rpm on the scaled map's flat 180.8 N m (2919-3450
+    rpm) with 200 N m asked, one 0.1-s step: a constant rate, which explicit Euler integrates
+    exactly; from 3000 rpm with the gearbox side 10 rpm below, the sag stops there."""
+    from hcvt_mj.twin.forward import full_load
+
+    rpm, Je = cc.RPM, DESIGN.engine.inertia
+    x0, wg, cap = np.array([3200.0 * rpm, 3000.0 * rpm]), np.array([2000.0 * rpm, 2990.0 * rpm]), 200.0
+    FL = float(full_load(CONTROLS, x0[0]))
+    assert float(full_load(CONTROLS, x0[0] - 15.0)) == FL        # flat over the step's sag
+    (we, Te), = _slip(x0, wg, [cap, cap])
+    # 1e-12 relative: round-off of ten additions
+    assert we[0] == pytest.approx(x0[0] - (cap - FL) / Je * 0.1, rel=1e-12)
+    assert Te[0] == pytest.approx(FL, rel=1e-12)
+    assert we[1] == wg[1]
+
+
+def test_a_slipping_engine_with_torque_to_spare_settles_at_the_launch_speed():
+    """Where its full load exceeds the clutch's capacity the idle loop (IDLE_KP, IDLE_KI, the
+    plugin's Idle) takes the engine from idle to the launch speed (LaunchSpeed: the launch line at
+    40 N m, 1200 + 800 x 40 / T_max rpm) and holds it there: the speed rises, and after 3 s it
+    is within 1 rpm and the torque the capacity within 0.1 N m (J s^2 + IDLE_KP s + IDLE_KI
+    decays at IDLE_KP / 2 J = 5 /s: 3 s is fifteen of its time constants after a spin-up at the
+    full load's spare torque of about 1 s)."""
+    from hcvt_mj.twin.forward import launch_speed
+
+    c, e = CONTROLS, DESIGN.engine
+    cap = 40.0
+    target = float(launch_speed(c, e.max_torque, e.idle_speed, False, np.array([cap]), 0.0)[0])
+    assert target == pytest.approx((1200.0 + 800.0 * cap / e.max_torque) * cc.RPM)
+    steps = _slip([e.idle_speed], [0.0], [cap], steps=30)
+    speeds = np.array([x[0] for x, _ in steps])
+    assert np.all(np.diff(speeds[:5]) > 0.0)                    # spinning up
+    assert abs(speeds[-1] - target) < 1.0 * cc.RPM
+    assert steps[-1][1][0] == pytest.approx(cap, abs=0.1)

@@ -100,7 +100,8 @@ class Controls:
     strategy's operating line (rad/s at ool_power_step, 2 ool_power_step, ... W), its rate (rad/s
     per s), floor (rad/s), power filter (s), hold against a shift back (s) and speed band (-), its
     target where the driver asks for no power (rad/s; 0: the floor's); the CVT's torque cap (x
-    Pmax); the shift's declutched gap (the plugin's kShift: at least shift_slip_in s, ended once
+    Pmax); the idle speed loop's gains (N m per rad/s, N m per rad), which hold the engine at the
+    launch speed while the clutch slips; the shift's declutched gap (the plugin's kShift: at least shift_slip_in s, ended once
     the engine's rev-matching, time constant sync_time s, is within 25 % of the new gear's speed,
     or at shift_timeout s; the defaults: no gap) and the CVT's clutch and engine torque slew
     after a launch or a shift (N m/s; the default: a step)."""
@@ -126,6 +127,8 @@ class Controls:
     hold_time: float
     speed_band: float
     p_margin: float
+    idle_kp: float
+    idle_ki: float
     kickdown_release: float = 1.0
     kickdown_delay: float = math.inf
     w_overrun: float = 0.0
@@ -495,6 +498,11 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
     # speed at each gap step's end and its mean torque there (the fuel's, in drive())
     gap_t, we_gap = np.zeros(n), np.full(n, float(e.idle_speed))
     gap_we, gap_Te = np.zeros((N, n)), np.zeros((N, n))
+    # the slipping clutch's engine (the plugin's kLaunch): its speed (rad/s) and the idle loop's
+    # integral; each launch step's end speed, mean torque (N m) and the clutch's mean slip power (W)
+    we_l, idle_I = np.full(n, float(e.idle_speed)), np.zeros(n)
+    lau_we, lau_Te, lau_clutch = np.zeros((N, n)), np.zeros((N, n)), np.zeros((N, n))
+    sub = max(1, round(dt / c.control_dt))       # the controller's periods in a step
     # the CVT's slipping clutch's capacity and, locked, the engine torque's ceiling (N m): from
     # 0 at each launch, rising at most slip_in_rate (the plugin's kSCapacity, kSTeCeiling)
     slew = c.slip_in_rate if transmission == "cvt" else math.inf
@@ -519,6 +527,7 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
         mode = np.where(s, LAUNCH, mode)
         roll = roll & ~s
         ceiling = np.where(s, 0.0, ceiling)
+        we_l, idle_I = np.where(s, float(idle), we_l), np.where(s, 0.0, idle_I)
         neu = mode == NEUTRAL
         if neu.any():
             mode = np.where(neu & (vd < 0.05) & halt, STOP, mode)
@@ -529,6 +538,7 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
                 mode = np.where(up, LAUNCH, mode)
                 roll = roll & ~up
                 ceiling = np.where(up, 0.0, ceiling)
+                we_l, idle_I = np.where(up, float(idle), we_l), np.where(up, 0.0, idle_I)
         gap0 = mode == SHIFT        # in the gap since an earlier step (its end: below)
         drive = mode == DRIVE
         if drive.any():             # a shift: declutched for the gap, then slipped in (launch)
@@ -542,6 +552,8 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
                 mode = np.where(shifted, LAUNCH, mode)
                 roll = roll | shifted
                 ceiling = np.where(shifted, 0.0, ceiling)
+                we_l = np.where(shifted, ratio_was * wd, we_l)
+                idle_I = np.where(shifted, 0.0, idle_I)
             gear = new
         alpha = st.alpha(wd, gear)
         ratio = st.ratio(alpha, gear)
@@ -553,6 +565,7 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
             mode = np.where(ends, LAUNCH, mode)
             roll = roll | ends
             ceiling = np.where(ends, 0.0, ceiling)
+            we_l, idle_I = np.where(ends, we_gap, we_l), np.where(ends, 0.0, idle_I)
         gap = mode == SHIFT
         if gap.any():               # declutched: the engine rev-matches toward the new gear
             x = np.where(gap, we_gap - we_kin, 0.0)
@@ -569,12 +582,20 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
             mode = np.where(brake_in, DRIVE, np.where(lau & (Fd <= 0), NEUTRAL, mode))
             # the plugin's kLaunch: the driver's wheel torque within the CVT's cap, through the
             # ratio, within the clutch's largest capacity; the CVT's slewed from the last capacity
-            demand = np.minimum(np.minimum(Fd, cap) * R / ratio, c.clutch_launch_max * T_max)
-            if slew < math.inf:
-                demand = np.minimum(demand, ceiling + slew * dt)
+            asked = np.minimum(np.minimum(Fd, cap) * R / ratio, c.clutch_launch_max * T_max)
+            demand = np.minimum(asked, ceiling + slew * dt) if slew < math.inf else asked
             w_launch = launch_speed(c, T_max, idle, roll, demand, we_kin)
-            locks = lau & (Fd > 0) & (we_kin >= w_launch - lock_slip) & (we_kin >= c.neutral_margin * idle)
+            # the plugin's SlipInLocks: the engine down to the gearbox side's speed (or the
+            # gearbox side up to the engine's), the gearbox side above the neutral margin
+            locks = (lau & (Fd > 0) & (we_l - we_kin < lock_slip)
+                     & (we_kin >= c.neutral_margin * idle))
             mode = np.where(locks, DRIVE, mode)
+            slips = mode == LAUNCH
+            if slips.any():
+                we_l, idle_I, lau_Te[i], lau_clutch[i] = _slipping_engine(
+                    c, slips, we_l, idle_I, we_kin, asked, ceiling, slew, dt / sub, sub, Je, Tm,
+                    T_max, idle, roll)
+                lau_we[i] = np.where(slips, we_l, 0.0)
         mode = np.where((mode == DRIVE) & (we_kin < c.neutral_margin * idle), NEUTRAL, mode)
         # the car: the force the driver asks for, within what the line and the engine can give
         # (locked: the engine's flywheel turns with the car, J we' = J (ratio a / R + w ratio'),
@@ -582,12 +603,13 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
         # plus J w ratio', within the full load; the wheels get the rest through the line)
         et = eta[gear, cols]
         we_f = np.maximum(we_kin, c.launch_speed[0])
-        if lau0.any():            # slipping: the engine held at its launch speed gives its full load there
-            we_f = np.where(mode == LAUNCH, np.maximum(w_launch, we_kin), we_f)
         locked = mode == DRIVE
         spin = (np.where(locked & locked_was & (gear == gear_was), Je * wd * (ratio - ratio_was) / dt, 0.0)
                 if st.cvt else 0.0)                   # the stock truck's ratio is its gear's
         full = (full_load(c, we_f) - spin) * ratio * et / R
+        if lau0.any():            # slipping: the clutch passes its capacity, whatever the engine
+            held = np.minimum(asked, ceiling + 0.5 * slew * dt) if slew < math.inf else asked
+            full = np.where(mode == LAUNCH, np.maximum(held, 0.0) * ratio * et / R, full)
         F_most = np.minimum(cap * et, full)
         lau = mode == LAUNCH
         if slew < math.inf:       # the CVT's clutch capacity, then its engine torque, slewed
@@ -607,7 +629,43 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
         lag = lag + (a[i] - a_car) * dt
         lag = np.where(mode == STOP, 0.0, lag)
         states[i], gears[i], alphas[i], rolls[i], lags[i + 1] = mode, gear, alpha, roll, lag
-    return states, gears, alphas, rolls, lags, gap_we, gap_Te
+    return states, gears, alphas, rolls, lags, gap_we, gap_Te, lau_we, lau_Te, lau_clutch
+
+
+def _slipping_engine(c: Controls, slips, we, integral, w_gearbox, asked, ceiling, slew: float,
+                     h: float, k: int, Je: float, Tm: float, T_max: float, idle: float, rolling):
+    """The engine over one step while the clutch slips (the plugin's kLaunch, at each of the
+    ``k`` controller periods of ``h`` s): the clutch passes its capacity, the demand ``asked``
+    (N m) reached from ``ceiling`` at ``slew`` N m/s (the CVT's) whatever the engine gives; the
+    idle loop (IDLE_KP, IDLE_KI, the plugin's Idle with its anti-windup) holds the engine toward
+    the launch speed with the capacity as its feed-forward, within [-Tm, the full load]; the
+    engine's flywheel takes the difference, J dwe/dt = Te - capacity, so where the full load is
+    below the capacity the engine sags toward the gearbox side's speed ``w_gearbox``, which it
+    does not pass (the lock). Returns the engine's speed and integral at the step's end (where
+    ``slips``), its mean torque and the clutch's mean slip power, W."""
+    x, I = we.copy(), integral.copy()
+    Te_sum, clutch_sum = np.zeros_like(x), np.zeros_like(x)
+    if Je <= 0.0:          # no flywheel: at the launch speed where its full load gives the
+        # capacity, else pulled down to the gearbox side at once (locked)
+        cap = np.maximum(np.minimum(asked, ceiling + slew * k * h) if slew < math.inf else asked, 0.0)
+        wl = launch_speed(c, T_max, idle, rolling, cap, w_gearbox)
+        x = np.where(full_load(c, wl) >= cap, wl, w_gearbox)
+        return (np.where(slips, x, we), integral, np.where(slips, np.minimum(cap, full_load(c, x)), 0.0),
+                np.where(slips, cap * (x - w_gearbox), 0.0))
+    for j in range(1, k + 1):
+        cap = np.minimum(asked, ceiling + slew * j * h) if slew < math.inf else asked
+        cap = np.maximum(cap, 0.0)
+        e = launch_speed(c, T_max, idle, rolling, cap, w_gearbox) - x
+        cmd = cap + c.idle_kp * e + c.idle_ki * (I + e * h)
+        hi = full_load(c, x)
+        I = np.where(((-Tm < cmd) & (cmd < hi)) | ((cmd >= hi) & (e < 0)) | ((cmd <= -Tm) & (e > 0)),
+                     I + e * h, I)
+        Te = np.clip(cmd, -Tm, hi)
+        x = np.maximum(x + (Te - cap) * h / Je, w_gearbox)
+        Te_sum += Te
+        clutch_sum += cap * (x - w_gearbox)
+    return (np.where(slips, x, we), np.where(slips, I, integral),
+            np.where(slips, Te_sum / k, 0.0), np.where(slips, clutch_sum / k, 0.0))
 
 
 def driver_mass(m_eff, Je, R, locked, ratio):
@@ -753,7 +811,7 @@ def drive(cycle: Cycle, designs: DesignSet | list[Design], transmission: str = "
     v0 = d.v - 0.5 * h * d.a                       # the trace's speed there (linear in a step)
     stopping = (cycle.speed(d.t) == 0.0) & (cycle.speed(d.t + controls.preview) == 0.0)
     cap, eta = _capacity(ds, transmission, config, controls)
-    state, gear, alpha, rolling, lag, gap_we, gap_Te = _decide(ds, transmission, strategy, controls, float(np.median(h)),
+    state, gear, alpha, rolling, lag, gap_we, gap_Te, lau_we, lau_Te, lau_clutch = _decide(ds, transmission, strategy, controls, float(np.median(h)),
                                       v0 / R, d.a, v0, stopping, R, lambda x: road_force(b, x),
                                       m_eff, cap, eta, t0, feedforward, fuel.motoring_torque)
     # each design's own speed, acceleration and wheel demand (Eq. 1) on its lagged trace
@@ -774,7 +832,7 @@ def drive(cycle: Cycle, designs: DesignSet | list[Design], transmission: str = "
     for a in range(0, n, max(1, int(chunk))):
         sl = slice(a, min(a + chunk, n))
         sub_ds = ds.take(np.arange(sl.start, sl.stop))
-        st, g, al, rl = state[:, sl], gear[:, sl], alpha[:, sl], rolling[:, sl]
+        st, g, al = state[:, sl], gear[:, sl], alpha[:, sl]
         gap = st == SHIFT                # declutched, the engine rev-matching (_decide's)
         m = st.shape[1]
         w, T = w_all[:, sl], T_all[:, sl]
@@ -801,13 +859,10 @@ def drive(cycle: Cycle, designs: DesignSet | list[Design], transmission: str = "
         we_gb[rows, cols], Te_gb[rows, cols], P[rows, cols] = pts[:3]
         for k, x in pts[3].items():
             lost[k][rows, cols] = x
-        # launch: the engine at the launch speed (the plugin's LaunchSpeed), the clutch's slip
-        ratio = we_gb / np.where(w > 0, w, 1.0)
-        demand = np.minimum(np.maximum(2.0 * T, 0.0) / np.where(ratio > 0, ratio, 1.0),
-                            L.clutch_launch_max * e.max_torque)
-        w_launch = launch_speed(L, e.max_torque, idle, rl, demand, we_gb)
+        # launch: the slipping clutch's engine (_decide's: its speed at the step's end, its mean
+        # torque, flywheel included, and the clutch's slip power)
         launch = st == LAUNCH
-        we = np.where(fuelled, np.where(launch, w_launch, we_gb), np.where(gap, gap_we[:, sl], idle))
+        we = np.where(fuelled, np.where(launch, lau_we[:, sl], we_gb), np.where(gap, gap_we[:, sl], idle))
         Te = np.where(fuelled, Te_gb, 0.0)
         # the flywheel: J (we_k^2 - we_{k-1}^2) / 2 over the step; given back (to the drive or
         # the slipping clutch) only in the same gear, clutched on both sides; paid by fuel
@@ -816,9 +871,10 @@ def drive(cycle: Cycle, designs: DesignSet | list[Design], transmission: str = "
         dE = 0.5 * Je * (we**2 - we_prev**2)
         same = np.vstack((np.zeros((1, m), bool), fuelled[1:] & fuelled[:-1] & (g[1:] == g[:-1])))
         dE = np.where(same, dE, np.maximum(dE, 0.0))
-        Te = np.where(fuelled, Te + dE / (we * h[:, None]), np.where(gap, gap_Te[:, sl], Te))
+        Te = np.where(launch, lau_Te[:, sl],
+                      np.where(fuelled, Te + dE / (we * h[:, None]), np.where(gap, gap_Te[:, sl], Te)))
         full = fuel.full_load(we)
-        over = fuelled & (Te > full)
+        over = fuelled & ~launch & (Te > full)      # (slipping, the clutch passes its capacity)
         Te_eng = np.where(over, full, Te)
         # braking below the motoring torque: the engine at -Tm, the brakes the rest; the line's
         # losses scaled by the engine's share (an estimate: losses proportional in the back flow)
@@ -827,14 +883,14 @@ def drive(cycle: Cycle, designs: DesignSet | list[Design], transmission: str = "
         Te_eng = np.where(below, -Tm, Te_eng)
         rate = np.full((N, m), idle_rate)
         rate[rows, cols] = fuel.rate(we[rows, cols], Te_eng[rows, cols])
-        if gap.any():                    # at the gap's mean speed over the step
-            gr, gc = np.nonzero(gap)
+        if gap.any() or launch.any():    # at the gap's or the launch's mean speed over the step
+            gr, gc = np.nonzero(gap | launch)
             rate[gr, gc] = fuel.rate(0.5 * (we[gr, gc] + we_prev[gr, gc]), Te_eng[gr, gc])
         # where the wheels are braked: 2 T w < 0 not carried by the engine's drive line
         wheel_p = 2.0 * T * w
         line_p = np.where(fuelled, 2.0 * T_line * w * share, 0.0)
         brakes = np.where(wheel_p < 0, line_p - wheel_p, 0.0)
-        clutch = np.where(launch, np.maximum(Te_gb, 0.0) * (w_launch - we_gb), 0.0)
+        clutch = np.where(launch, lau_clutch[:, sl], 0.0)
         hh = h[:, None]
         Pe = Te_eng * we
         out["fuel"][sl] = _cumsum_last(rate * hh)

@@ -42,7 +42,7 @@ def controls(design: Design, upshift_mps: tuple[float, ...] | None = None) -> Co
         cvt_upshifts=tuple(UPSHIFTS), shift_band=SHIFT_BAND,
         ool_speeds=cc.operating_line(e), ool_power_step=cc.OOL_POWER_STEP, ool_rate=cc.OOL_RATE,
         w_floor=cc.W_FLOOR, power_time=cc.POWER_TIME, hold_time=cc.HOLD_TIME,
-        speed_band=cc.SPEED_BAND, p_margin=cc.P_MARGIN,
+        speed_band=cc.SPEED_BAND, p_margin=cc.P_MARGIN, idle_kp=cc.IDLE_KP, idle_ki=cc.IDLE_KI,
         kickdown_release=cc.KICKDOWN_RELEASE, kickdown_delay=cc.KICKDOWN_DELAY,
         w_overrun=cc.overrun_speed(e), shift_slip_in=cc.SHIFT_SLIP_IN,
         shift_timeout=cc.SHIFT_TIMEOUT, sync_time=cc.SYNC_TIME, slip_in_rate=cc.SLIP_IN_RATE)
