@@ -715,11 +715,13 @@ static void BrakeBlend(const Cycle* c, mjtNum we, mjtNum T_wheels, mjtNum ratio,
   *brake = T_wheels < 0 ? Pos(-T_wheels + *Te * ratio) : 0.0;
 }
 
-// the efficient CVT's slip-in after a shift (rolling) with the gearbox side at w_gearbox: it slips
-// in while the driver brakes too, where the engine locked there turns above the neutral margin
-// (the other strategies and the stock truck declutch: neutral)
+// the efficient and the optimal CVT's slip-in after a shift (rolling) with the gearbox side at
+// w_gearbox: it slips in while the driver brakes too, where the engine locked there turns above
+// the neutral margin, so that the closed throttle brakes on its fuel cut (the optimal strategy
+// shifts down while braking to the bound's braking gear); the paper strategy and the stock truck
+// declutch: neutral
 static int BrakingSlipIn(const Cycle* c, const mjtNum* s, mjtNum w_gearbox) {
-  return c->cvt && Efficient(s) && !Optimal(s) && s[kSRolling] > 0.5 &&
+  return c->cvt && Efficient(s) && s[kSRolling] > 0.5 &&        // (efficient or optimal)
          w_gearbox >= c->neutral_margin * c->w_idle;
 }
 
@@ -1117,6 +1119,19 @@ HCVT_EXPORT double hcvt_cycle_launch_speed(const mjModel* m, const mjData* d, in
   const Cycle* c = (const Cycle*)d->plugin_data[instance];
   (void)m;
   return c ? LaunchSpeed(c, rolling, demand, w_gearbox) : NAN;
+}
+
+// the slip-in under braking after a shift (1: it slips in and locks on the closed throttle
+// rather than declutching) for the strategy `strategy` (hcvt_mj.scenarios.cycle.control.STRATEGIES'
+// index), after a shift (`rolling`) with the gearbox side at w_gearbox
+HCVT_EXPORT int hcvt_cycle_braking_slip_in(const mjModel* m, const mjData* d, int instance,
+                                           int strategy, int rolling, double w_gearbox) {
+  const Cycle* c = (const Cycle*)d->plugin_data[instance];
+  (void)m;
+  if (!c) return -1;
+  mjtNum s[kNState] = {0};
+  s[kSStrategy] = strategy, s[kSRolling] = rolling;
+  return BrakingSlipIn(c, s, w_gearbox);
 }
 
 // the full-load torque the controller allows at engine speed we

@@ -39,6 +39,7 @@ for name, restype, args in (
         ("hcvt_cycle_effective_mass", _D, [_I, _I, _D]),
         ("hcvt_cycle_slip_in_locks", _I, [_D, _D]),
         ("hcvt_cycle_launch_speed", _D, [_I, _D, _D]),
+        ("hcvt_cycle_braking_slip_in", _I, [_I, _I, _D]),
         ("hcvt_cycle_full_load", _D, [_D]),
         ("hcvt_cycle_brake_blend", _I, [_D, _D, _D, _D, ctypes.POINTER(_D)])):
     f = getattr(_lib, name)
@@ -75,6 +76,10 @@ class Laws:
     def launch_speed(self, rolling, demand, w_gearbox):
         return _lib.hcvt_cycle_launch_speed(*self._a, int(rolling), demand, w_gearbox)
 
+    def braking_slip_in(self, strategy, rolling, w_gearbox):
+        return _lib.hcvt_cycle_braking_slip_in(*self._a, cc.STRATEGIES.index(strategy),
+                                               int(rolling), w_gearbox)
+
     def full_load(self, we):
         return _lib.hcvt_cycle_full_load(*self._a, we)
 
@@ -85,6 +90,7 @@ class Laws:
 
 
 LAWS = Laws()
+STOCK_LAWS = Laws("stock")
 
 
 # --- the post-shift slip-in ---------------------------------------------------------------------
@@ -99,6 +105,21 @@ def test_the_slip_in_locks_just_inside_the_lock_slip_and_not_just_outside(w_gear
     # x idle): no lock, else it would lock and declutch again at once (a chatter)
     edge = cc.NEUTRAL_MARGIN * ENGINE.idle_speed
     assert LAWS.locks(0.999 * edge, 0.999 * edge) == 0 and LAWS.locks(1.001 * edge, 1.001 * edge) == 1
+
+
+def test_under_braking_the_efficient_and_optimal_cvt_slip_in_after_a_shift_and_lock():
+    """BrakingSlipIn: after a shift (rolling), with the driver braking, the efficient and the
+    optimal CVT slip the clutch in and lock on the closed throttle (the optimal strategy shifts
+    down to the bound's braking gear to keep the engine on its fuel cut), where the gearbox side
+    turns at or above the neutral margin (1.15 x idle); the paper strategy and the stock truck
+    declutch, and no launch from standstill slips in under braking."""
+    edge = cc.NEUTRAL_MARGIN * ENGINE.idle_speed
+    for strategy in ("efficient", "optimal"):
+        assert LAWS.braking_slip_in(strategy, True, 1.001 * edge) == 1
+        assert LAWS.braking_slip_in(strategy, True, 0.999 * edge) == 0
+        assert LAWS.braking_slip_in(strategy, False, 2000 * RPM) == 0
+    assert LAWS.braking_slip_in("paper", True, 2000 * RPM) == 0
+    assert STOCK_LAWS.braking_slip_in("optimal", True, 2000 * RPM) == 0
 
 
 @pytest.mark.parametrize("demand", [10.0, 60.0, 150.0])

@@ -575,10 +575,10 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
             gap_we[i] = np.where(gap, we_gap, 0.0)
         lau = lau0 = mode == LAUNCH
         if lau.any():
-            # the efficient CVT's slip-in after a shift while the driver brakes: locked (the
-            # plugin's BrakingSlipIn) where the engine turns above the neutral margin there
+            # the efficient and optimal CVT's slip-in after a shift while the driver brakes:
+            # locked (the plugin's BrakingSlipIn) where the engine turns above the neutral margin
             brake_in = (lau & roll & (Fd <= 0) & (we_kin >= c.neutral_margin * idle)
-                        if st.cvt and st.eff else np.zeros(n, bool))
+                        if st.cvt and (st.eff or st.ff is not None) else np.zeros(n, bool))
             mode = np.where(brake_in, DRIVE, np.where(lau & (Fd <= 0), NEUTRAL, mode))
             # the plugin's kLaunch: the driver's wheel torque within the CVT's cap, through the
             # ratio, within the clutch's largest capacity; the CVT's slewed from the last capacity
