@@ -11,7 +11,9 @@
 //               downshift a band below, a kick-down past the gear's full load); the CVT's "paper" strategy (Eq. 44 gears, Eq. 43 alpha:
 //               the engine held at wo's speed); its "efficient" one (the engine at the speed of
 //               least fuel for the power asked for: the optimal operating line, tabulated in
-//               "ool_speeds", with a speed band and a hold against hunting); either car's
+//               "ool_speeds", with a speed band, a hold against hunting and a shift only where
+//               the fuel it saves over "shift_horizon" is more than its cost, on the fuel
+//               model's rates sampled in "fuel_rates"); either car's
 //               "optimal" one (the fuel bound's gear and engine speed, written per period into
 //               userdata, as feed-forward: OptimalGear, OptimalAlpha);
 //   powertrain  the state machine stop / launch / drive / shift / neutral: clutch capacity or
@@ -75,7 +77,8 @@
 
 static const char kPluginName[] = "hcvt.cycle_control";
 
-enum { kMaxGears = 8, kMaxOol = 512, kMaxFull = 64, kRow = 34 };
+enum { kMaxGears = 8, kMaxOol = 512, kMaxFull = 64, kMaxFuelAxis = 256, kMaxFuel = 8192,
+       kRow = 34 };
 enum { kStop, kLaunch, kDrive, kShift, kNeutral };              // hcvt_mj.scenarios.cycle.control.STATES
 enum { kInVref, kInVahead, kInStopping, kInArmed, kInStrategy, kInUpshift };
 enum { kInFfGear = kInUpshift + kMaxGears - 1, kInFfWe, kInputs };     // the optimal feed-forward
@@ -95,7 +98,8 @@ enum {
   aShiftTimeout, aShiftSlipIn, aSyncTime, aClutchMax, aFrontShare, aSigns, aDownBand,
   aP1, aCvtNd, aK, aVpVm, aVm, aWo, aWheelTorqueMax, aUpshifts, aShiftBand, aOolSpeeds,
   aOolStep, aOolRate, aWFloor, aPowerTime, aHoldTime, aSpeedBand, aDamping, aKleak, aN2,
-  aSlipInRate, aFullSpeeds, aFullTorques, aKickRelease, aKickDelay, aWOverrun, kNumAttr
+  aSlipInRate, aFullSpeeds, aFullTorques, aKickRelease, aKickDelay, aWOverrun, aFuelSpeeds,
+  aFuelTorques, aFuelRates, aFuelPerJoule, aShiftHorizon, aEngineInertia, kNumAttr
 };
 static const char* kAttributes[kNumAttr] = {
   "control_dt", "mass", "drag", "rolling", "tire_radius", "gear_ratios", "nd", "max_torque",
@@ -105,7 +109,8 @@ static const char* kAttributes[kNumAttr] = {
   "downshift_band", "P1", "cvt_nd", "K", "Vp_over_Vm", "Vm", "wo", "wheel_torque_max",
   "upshifts", "shift_band", "ool_speeds", "ool_power_step", "ool_rate", "w_floor", "power_time",
   "hold_time", "speed_band", "engine_damping", "Kleak", "n2", "slip_in_rate", "full_load_speeds",
-  "full_load_torques", "kickdown_release", "kickdown_delay", "w_overrun"};
+  "full_load_torques", "kickdown_release", "kickdown_delay", "w_overrun", "fuel_speeds",
+  "fuel_torques", "fuel_rates", "fuel_per_joule", "shift_horizon", "engine_inertia"};
 // What each key must be: unit, required, fallback, lower bound, open (>) or closed (>=), upper
 // bound (exclusive); a list's spec bounds each of its numbers. Every key needs its entry here
 // (a key without one is refused: "has no range"). Where a bound comes from the vehicle file's
@@ -214,6 +219,20 @@ static const HcvtKeySpec kSpecs[kNumAttr] = {
   // the efficient strategy's target with no power asked (the fuel cut's speed + 100 rpm): the
   // rated speed's range
   [aWOverrun] = HCVT_SPEC_ENGINE_SPEED,
+  // the engine's fuel rate sampled on a regular grid (hcvt_mj.paper.fuel.FuelModel.rate): speeds
+  // the rated speed's range (from 0); torques from minus the motoring torque's bound to the peak
+  // torque's; rates from 0 to the largest rated power's at 5 % efficiency (7.5e6 W / (0.05 x
+  // 42.6 MJ/kg) = 3.5 kg/s), ten times it
+  [aFuelSpeeds] = {"rad/s", 1, 0.0, 0.0, 0, 21000.0},
+  [aFuelTorques] = {"N m", 1, 0.0, -1e5, 0, 3.4e4},
+  [aFuelRates] = {"kg/s", 1, 0.0, 0.0, 0, 35.0},
+  // kg of fuel per joule of work at the engine's marginal efficiency, 1 / (0.38 x 42.6 MJ/kg) =
+  // 6.2e-8: from an efficiency of 1 with 10 MJ/kg to one of 0.01 with 40 MJ/kg (2.5e-6)
+  [aFuelPerJoule] = {"kg/J", 1, 0.0, 1e-8, 0, 2.5e-6},
+  // the efficient gear choice's horizon for a shift's saving, 3 s; 1000 s is a cycle
+  [aShiftHorizon] = {"s", 1, 0.0, 0.0, 0, 1000.0},
+  // the engine's flywheel (the vehicle file's 0.01-10 kg m^2, ten times each way)
+  [aEngineInertia] = {"kg m^2", 1, 0.0, 1e-3, 0, 100.0},
 };
 
 typedef struct {
@@ -234,8 +253,11 @@ typedef struct {
   // CVT
   mjtNum P1, cvt_nd, K, vp_vm, Vm, wo, k, T_wheels_max, shift_band, ool_step, ool_rate, w_floor;
   mjtNum power_time, hold_time, speed_band, damping, Kleak, n2, slip_in_rate, w_overrun;
-  int nup, nool;
+  mjtNum fuel_per_joule, shift_horizon, J_engine;
+  int nup, nool, nfuel_w, nfuel_T;
   mjtNum up_hat[kMaxGears], ool[kMaxOol];
+  // the fuel rate's grid: regular speeds and torques, rates speed-major (rate[i nfuel_T + j])
+  mjtNum fuel_w[kMaxFuelAxis], fuel_T[kMaxFuelAxis], fuel_rate[kMaxFuel];
 } Cycle;
 
 // a command for the next period
@@ -264,6 +286,16 @@ static int Scalar(const mjModel* m, int instance, int key, mjtNum* out) {
 static int List(const mjModel* m, int instance, int key, int min, int max, mjtNum* out) {
   if (Unspecified(m, instance, key)) return -1;
   return HcvtReadNumbersIn(m, instance, kPluginName, kAttributes[key], min, max, kSpecs + key, out);
+}
+
+// a grid axis that rises in equal steps (to 1e-9 of a step: the config's decimal round-off)
+static int RegularAxis(const mjtNum* x, int n) {
+  mjtNum step = (x[n - 1] - x[0]) / (n - 1);
+  if (!(step > 0)) return 0;
+  for (int i = 0; i < n; i++) {
+    if (fabs(x[i] - (x[0] + i * step)) > 1e-9 * step) return 0;
+  }
+  return 1;
 }
 
 static Cycle* Create(const mjModel* m, int instance) {
@@ -409,9 +441,28 @@ static Cycle* Create(const mjModel* m, int instance) {
     bad |= Scalar(m, instance, aN2, &c->n2);
     bad |= Scalar(m, instance, aSlipInRate, &c->slip_in_rate);
     bad |= Scalar(m, instance, aWOverrun, &c->w_overrun);
+    bad |= Scalar(m, instance, aFuelPerJoule, &c->fuel_per_joule);
+    bad |= Scalar(m, instance, aShiftHorizon, &c->shift_horizon);
+    bad |= Scalar(m, instance, aEngineInertia, &c->J_engine);
     c->nup = bad ? -1 : List(m, instance, aUpshifts, 1, kMaxGears, c->up_hat);
     c->nool = bad ? -1 : List(m, instance, aOolSpeeds, 1, kMaxOol, c->ool);
-    if (bad || c->nup < 0 || c->nool < 0) {
+    c->nfuel_w = bad ? -1 : List(m, instance, aFuelSpeeds, 2, kMaxFuelAxis, c->fuel_w);
+    c->nfuel_T = bad ? -1 : List(m, instance, aFuelTorques, 2, kMaxFuelAxis, c->fuel_T);
+    int nrate = -1;
+    if (!bad && c->nfuel_w > 0 && c->nfuel_T > 0 && c->nfuel_w * c->nfuel_T <= kMaxFuel) {
+      nrate = c->nfuel_w * c->nfuel_T;
+      nrate = List(m, instance, aFuelRates, nrate, nrate, c->fuel_rate);
+    } else if (!bad && c->nfuel_w > 0 && c->nfuel_T > 0) {
+      mju_warning("%s instance '%s': the fuel grid's %d x %d rates are more than %d", kPluginName,
+                  HcvtInstanceName(m, instance), c->nfuel_w, c->nfuel_T, kMaxFuel);
+    }
+    if (bad || c->nup < 0 || c->nool < 0 || nrate < 0) {
+      free(c);
+      return NULL;
+    }
+    if (!RegularAxis(c->fuel_w, c->nfuel_w) || !RegularAxis(c->fuel_T, c->nfuel_T)) {
+      mju_warning("%s instance '%s': fuel_speeds and fuel_torques must rise in equal steps",
+                  kPluginName, HcvtInstanceName(m, instance));
       free(c);
       return NULL;
     }
@@ -488,19 +539,92 @@ static mjtNum WeTarget(const Cycle* c, mjtNum* s, mjtNum power) {
   return s[kSTarget];
 }
 
-// the efficient strategy's gear for wheel speed w in `gear` with the target engine speed we: keep
-// the gear within the speed band of the target, else the gear whose alpha holds the target
-// nearest its middle, else one gear towards it; a shift back against the last one (hunting:
-// A B A) waits until hold_time after that shift, while the engine stays between 0.9 w_floor and
-// the rated speed. The clock (kSInGear) counts from the last gear change; a shift on in the same
-// direction (a stroke run out as the car speeds up or slows down) and the first shift after a
-// launch go at once.
-static int EfficientGear(const Cycle* c, mjtNum* s, mjtNum w, int gear, mjtNum we) {
-  s[kSInGear] += c->dt;
+static mjtNum FullLoad(const Cycle* c, mjtNum we);
+
+// the engine's fuel rate (kg/s) at speed we and brake torque Te: bilinear on the grid of the fuel
+// model's own rates (hcvt_mj.paper.fuel.FuelModel.rate sampled, "fuel_speeds" x "fuel_torques");
+// speeds held at the grid's ends; torques held at its first (below minus the motoring torque the
+// model's rate is constant: the fuel cut's) and carried on the last cell's slope past its last
+// (past the full load the model keeps its fuel per unit work, linear in the torque)
+static mjtNum FuelRate(const Cycle* c, mjtNum we, mjtNum Te) {
+  int nw = c->nfuel_w, nT = c->nfuel_T;
+  mjtNum dw = (c->fuel_w[nw - 1] - c->fuel_w[0]) / (nw - 1);
+  mjtNum dT = (c->fuel_T[nT - 1] - c->fuel_T[0]) / (nT - 1);
+  mjtNum x = (we - c->fuel_w[0]) / dw, y = (Te - c->fuel_T[0]) / dT;
+  x = x > 0 ? (x < nw - 1 ? x : nw - 1) : 0.0;
+  y = y > 0 ? y : 0.0;
+  int i = (int)x, j = (int)y;
+  i = i < nw - 2 ? i : nw - 2;
+  j = j < nT - 2 ? j : nT - 2;
+  mjtNum fw = x - i, fT = y - j;
+  const mjtNum* r0 = c->fuel_rate + i * nT + j;
+  const mjtNum* r1 = r0 + nT;
+  return (1.0 - fw) * (1.0 - fT) * r0[0] + fw * (1.0 - fT) * r1[0] + (1.0 - fw) * fT * r0[1] +
+         fw * fT * r1[1];
+}
+
+// the engine's torque for the power the driver asks for at engine speed we: power / we, or the
+// closed throttle's (minus the motoring torque: the fuel cut) where the driver asks for none
+static mjtNum DemandTorque(const Cycle* c, mjtNum we, mjtNum power) {
+  return power > 0 ? power / we : -c->T_mot;
+}
+
+// kg: the fuel a shift from engine speed we_now to we_new costs at the driver's power (AN
+// ESTIMATE, hcvt_mj.scenarios.cycle.control, SHIFT_HORIZON): the declutched gap, shift_slip_in
+// s at the no-load rate at we_now; the flywheel's rev-match J |we_new^2 - we_now^2| / 2; and the
+// slip-in's clutch work on the slip the gap leaves, J slip^2 / 2 + T slip t_r / 2 (the demand's
+// torque T through the clutch while its capacity rises to it at slip_in_rate, t_r = T /
+// slip_in_rate, the slip falling to none), the slip the rev-match's exponential (sync_time) or
+// its torque's limit (the motoring torque down, the full load up) leaves after shift_slip_in s;
+// the works at the engine's marginal fuel per joule
+static mjtNum ShiftCost(const Cycle* c, mjtNum we_now, mjtNum we_new, mjtNum power) {
+  mjtNum t = c->shift_slip_in, J = c->J_engine, d = fabs(we_new - we_now);
+  mjtNum gap = FuelRate(c, we_now, 0.0) * t;
+  mjtNum rev = 0.5 * J * fabs(we_new * we_new - we_now * we_now);
+  mjtNum reach = (we_new < we_now ? c->T_mot : FullLoad(c, we_now)) / J * t;
+  mjtNum slip = d * exp(-t / c->sync_time);
+  slip = slip > d - reach ? slip : d - reach;
+  mjtNum T = power > 0 ? power / we_new : 0.0;
+  mjtNum clutch = 0.5 * J * slip * slip + 0.5 * T * slip * (T / c->slip_in_rate);
+  return gap + (rev + clutch) * c->fuel_per_joule;
+}
+
+// whether the efficient strategy's shift out of the speed band from engine speed we_now (the
+// present gear's nearest to the target) to we_new (the new gear's) goes, at wheel speed w and the
+// driver's power: at once where the present gear cannot carry the demand (the line's cap,
+// wheel_torque_max at w, or the engine's full load at we_now) or its engine leaves [neutral_margin
+// x idle, rated speed]; else where the fuel it saves over shift_horizon s (the rate at we_now
+// less the rate at we_new, the same power) is more than its cost (ShiftCost)
+static int ShiftPays(const Cycle* c, mjtNum w, mjtNum we_now, mjtNum we_new, mjtNum power) {
+  if (power > c->T_wheels_max * w || we_now < c->neutral_margin * c->w_idle ||
+      we_now > c->w_rated || (power > 0 && power / we_now > FullLoad(c, we_now))) {
+    return 1;
+  }
+  mjtNum saved = c->shift_horizon * (FuelRate(c, we_now, DemandTorque(c, we_now, power)) -
+                                     FuelRate(c, we_new, DemandTorque(c, we_new, power)));
+  return saved > ShiftCost(c, we_now, we_new, power);
+}
+
+// the engine speed nearest we that gear `gear`'s stroke gives at wheel speed w (Eq. 26, alpha
+// within [-1, 1])
+static mjtNum GearSpeed(const Cycle* c, mjtNum w, int gear, mjtNum we) {
   mjtNum cw = c->cvt_nd * c->gear[gear] / c->P1 * w;
   mjtNum lo = cw * (1.0 / (1.0 + c->k)), hi = cw * (1.0 / (1.0 - c->k));
-  mjtNum we_now = we > lo ? we : lo;
-  we_now = we_now < hi ? we_now : hi;
+  mjtNum x = we > lo ? we : lo;
+  return x < hi ? x : hi;
+}
+
+// the efficient strategy's gear for wheel speed w in `gear` with the target engine speed we and
+// the driver's power: keep the gear within the speed band of the target, else the gear whose
+// alpha holds the target nearest its middle, else one gear towards it; a shift back against the
+// last one (hunting: A B A) waits until hold_time after that shift, while the engine stays
+// between 0.9 w_floor and the rated speed; and a shift goes only where it pays for itself
+// (ShiftPays). The clock (kSInGear) counts from the last gear change; a shift on in the same
+// direction (a stroke run out as the car speeds up or slows down) and the first shift after a
+// launch go at once.
+static int EfficientGear(const Cycle* c, mjtNum* s, mjtNum w, int gear, mjtNum we, mjtNum power) {
+  s[kSInGear] += c->dt;
+  mjtNum we_now = GearSpeed(c, w, gear, we);
   mjtNum b = 1.0 + c->speed_band;
   if (we / b <= we_now && we_now <= we * b) return gear;
   int best = -1;
@@ -521,12 +645,11 @@ static int EfficientGear(const Cycle* c, mjtNum* s, mjtNum w, int gear, mjtNum w
       we_now < c->w_rated) {
     return gear;
   }
+  if (!ShiftPays(c, w, we_now, GearSpeed(c, w, best, we), power)) return gear;
   s[kSInGear] = 0.0;
   s[kSLastDir] = dir;
   return best;
 }
-
-static mjtNum FullLoad(const Cycle* c, mjtNum we);
 
 // the stock truck's gear for wheel speed w in `gear` with the driver's wheel torque T_wheels (both
 // wheels), the demand above the present gear's full load for `over` s: the manual driver's
@@ -568,7 +691,7 @@ static int StrategyGear(const Cycle* c, mjtNum* s, mjtNum w, int gear, mjtNum po
     return g;
   }
   if (!Efficient(s)) return HcvtHysteresisGear(c->up_hat, c->nup, w / c->wo, gear, c->shift_band);
-  return EfficientGear(c, s, w, gear, WeTarget(c, s, power));
+  return EfficientGear(c, s, w, gear, WeTarget(c, s, power), power);
 }
 
 
@@ -1055,13 +1178,32 @@ static void Advance(const mjModel* m, mjData* d, int instance) {
 // these wrappers. A bad instance or argument gives -1 (NAN).
 #define HCVT_EXPORT __attribute__((visibility("default")))
 
-// the efficient strategy's gear choice with the target speed given (its dwell clock in
-// plugin_state)
+// the efficient strategy's gear choice with the target speed and the driver's power given (its
+// dwell clock in plugin_state)
 HCVT_EXPORT int hcvt_cycle_efficient_gear(const mjModel* m, mjData* d, int instance, double w,
-                                          int gear, double we_target) {
+                                          int gear, double we_target, double power) {
   const Cycle* c = (const Cycle*)d->plugin_data[instance];
   if (!c || !c->cvt || gear < 0 || gear >= c->ngear) return -1;
-  return EfficientGear(c, d->plugin_state + m->plugin_stateadr[instance], w, gear, we_target);
+  return EfficientGear(c, d->plugin_state + m->plugin_stateadr[instance], w, gear, we_target,
+                       power);
+}
+
+// the engine's fuel rate (kg/s) the efficient gear choice weighs at speed we and torque Te (the
+// sampled fuel model, bilinear)
+HCVT_EXPORT double hcvt_cycle_fuel_rate(const mjModel* m, const mjData* d, int instance,
+                                        double we, double Te) {
+  const Cycle* c = (const Cycle*)d->plugin_data[instance];
+  (void)m;
+  return c && c->cvt ? FuelRate(c, we, Te) : NAN;
+}
+
+// the fuel (kg) the efficient gear choice counts for a shift from engine speed we_now to we_new
+// at the driver's power
+HCVT_EXPORT double hcvt_cycle_shift_cost(const mjModel* m, const mjData* d, int instance,
+                                         double we_now, double we_new, double power) {
+  const Cycle* c = (const Cycle*)d->plugin_data[instance];
+  (void)m;
+  return c && c->cvt ? ShiftCost(c, we_now, we_new, power) : NAN;
 }
 
 // the efficient strategy's target engine speed after one control period at the driver's power

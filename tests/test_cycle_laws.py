@@ -32,7 +32,9 @@ T_MOT = ENGINE.motoring_mep * ENGINE.displacement / (4.0 * math.pi)
 _lib = load()
 _D, _I, _P = ctypes.c_double, ctypes.c_int, ctypes.c_void_p
 for name, restype, args in (
-        ("hcvt_cycle_efficient_gear", _I, [_D, _I, _D]),
+        ("hcvt_cycle_efficient_gear", _I, [_D, _I, _D, _D]),
+        ("hcvt_cycle_fuel_rate", _D, [_D, _D]),
+        ("hcvt_cycle_shift_cost", _D, [_D, _D, _D]),
         ("hcvt_cycle_stock_gear", _I, [_D, _I, _D, _D]),
         ("hcvt_cycle_we_target", _D, [_D]),
         ("hcvt_cycle_driver_force", _D, [_D, _D, _D, _D]),
@@ -54,8 +56,15 @@ class Laws:
         self.instance = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_PLUGIN, cc.INSTANCE)
         self._a = (self.model._address, self.data._address, self.instance)
 
-    def gear(self, w, gear, we_target):
-        return _lib.hcvt_cycle_efficient_gear(*self._a, w, gear, we_target)
+    def gear(self, w, gear, we_target, power=math.inf):
+        """(``power`` inf: a demand no gear carries, the shift's cost not weighed)"""
+        return _lib.hcvt_cycle_efficient_gear(*self._a, w, gear, we_target, power)
+
+    def fuel_rate(self, we, Te):
+        return _lib.hcvt_cycle_fuel_rate(*self._a, we, Te)
+
+    def shift_cost(self, we_now, we_new, power):
+        return _lib.hcvt_cycle_shift_cost(*self._a, we_now, we_new, power)
 
     def stock_gear(self, w, gear, T_wheels, over):
         return _lib.hcvt_cycle_stock_gear(*self._a, w, gear, T_wheels, over)

@@ -5,6 +5,7 @@ plugin's exported ``hcvt_cycle_efficient_gear``, called through ctypes on a mode
 from __future__ import annotations
 
 import ctypes
+import math
 
 import mujoco
 import numpy as np
@@ -26,20 +27,23 @@ K = RATIOS.K * DESIGN.hydrostat.Vp / DESIGN.hydrostat.Vm    # D = 1 - K alpha (E
 _gear = load().hcvt_cycle_efficient_gear
 _gear.restype = ctypes.c_int
 _gear.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int, ctypes.c_double, ctypes.c_int,
-                  ctypes.c_double]
+                  ctypes.c_double, ctypes.c_double]
+# a driver's power no gear carries (above the line's cap): the gear choice without the shift's
+# cost weighed (the band, the middle gear and the hold alone, as the tests of those rules want)
+UNCARRIED = math.inf
 
 
 class Strategy:
     """The plugin's efficient gear choice on a fresh model and data (no shift yet, so no shift
-    back to hold), the target speed given at each update."""
+    back to hold), the target speed and the driver's power given at each update."""
 
     def __init__(self) -> None:
         self.model = build_cycle_model(DESIGN, "cvt")
         self.data = mujoco.MjData(self.model)
         self.instance = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_PLUGIN, cc.INSTANCE)
 
-    def gear(self, w: float, gear: int, we_target: float) -> int:
-        g = _gear(self.model._address, self.data._address, self.instance, w, gear, we_target)
+    def gear(self, w: float, gear: int, we_target: float, power: float = UNCARRIED) -> int:
+        g = _gear(self.model._address, self.data._address, self.instance, w, gear, we_target, power)
         assert g >= 0
         return g
 
@@ -144,11 +148,11 @@ def test_a_shift_back_waits_for_the_dwell_however_far_off_and_a_shift_on_goes_at
 def test_the_hook_refuses_the_stock_truck_and_a_gear_out_of_range():
     s = Strategy()
     assert _gear(s.model._address, s.data._address, s.instance, 10.0, len(DESIGN.gear_ratios),
-                 200.0) == -1
+                 200.0, 0.0) == -1
     stock = build_cycle_model(DESIGN, "stock")
     data = mujoco.MjData(stock)
     i = mujoco.mj_name2id(stock, mujoco.mjtObj.mjOBJ_PLUGIN, cc.INSTANCE)
-    assert _gear(stock._address, data._address, i, 10.0, 0, 200.0) == -1
+    assert _gear(stock._address, data._address, i, 10.0, 0, 200.0, 0.0) == -1
 
 
 @pytest.mark.parametrize("kw", [4.0, 6.0, 10.0, 15.0])
@@ -163,3 +167,162 @@ def test_within_the_band_the_map_s_fuel_at_the_same_power_rises_little(kw):
     for x in (1.0 / (1.0 + cc.SPEED_BAND), 1.0 + cc.SPEED_BAND):
         w = w0 * x
         assert float(FUEL.rate(w, P / w)) <= 1.022 * r0
+
+
+# --- the cost of a shift (ShiftPays, ShiftCost, FuelRate) ------------------------------------------
+
+_rate = load().hcvt_cycle_fuel_rate
+_cost = load().hcvt_cycle_shift_cost
+for _f, _n in ((_rate, 2), (_cost, 3)):
+    _f.restype = ctypes.c_double
+    _f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int] + [ctypes.c_double] * _n
+
+
+class Costs(Strategy):
+    """The plugin's fuel rate and shift cost, the gear choice's, on a fresh model and data."""
+
+    def rate(self, we: float, Te: float) -> float:
+        return _rate(self.model._address, self.data._address, self.instance, we, Te)
+
+    def cost(self, we_now: float, we_new: float, power: float) -> float:
+        return _cost(self.model._address, self.data._address, self.instance, we_now, we_new, power)
+
+    def saved(self, we_now: float, we_new: float, power: float) -> float:
+        """kg: the shift's saving over SHIFT_HORIZON at the same power (P > 0)."""
+        return cc.SHIFT_HORIZON * (self.rate(we_now, power / we_now) - self.rate(we_new, power / we_new))
+
+
+def _at_edge(gear: int, we_now: float, low: bool) -> float:
+    """The wheel speed at which ``gear``'s lowest (``low``) or highest engine speed is ``we_now``."""
+    return we_now * ((1.0 + K) if low else (1.0 - K)) * RATIOS.P1 / (RATIOS.nd * DESIGN.gear_ratios[gear])
+
+
+def _middle_gear(w: float, we: float) -> int:
+    return min((abs(alpha_for(w, r, we)), g) for g, r in enumerate(DESIGN.gear_ratios)
+               if abs(alpha_for(w, r, we)) <= 1.0)[1]
+
+
+def test_the_gear_choice_s_fuel_rate_is_the_fuel_model_s_sampled():
+    # at the grid's own points the model's rate (the config's repr reads back exactly; 1e-12:
+    # the bilinear weights' round-off at a node); between them, below the full load from 1.15 x
+    # idle to the rated speed, within 2.5 % (the grid's largest error, 2.4 %, is at the map's
+    # lowest torque column, where the model's light-load line meets the map's bilinear: a kink
+    # inside a cell; 99 % of the points within 0.8 %)
+    c = Costs()
+    ws, Ts, _ = cc.fuel_grid(DESIGN.engine)
+    for i in range(0, len(ws), 9):
+        for j in range(0, len(Ts), 7):
+            assert c.rate(ws[i], Ts[j]) == pytest.approx(float(FUEL.rate(ws[i], Ts[j])), rel=1e-12,
+                                                         abs=1e-15)
+    rng = np.random.default_rng(5)
+    e = DESIGN.engine
+    for _ in range(2000):
+        w = rng.uniform(cc.NEUTRAL_MARGIN * e.idle_speed, e.max_power_speed)
+        T = rng.uniform(2.0, float(FUEL.full_load(w)))
+        assert c.rate(w, T) == pytest.approx(float(FUEL.rate(w, T)), rel=0.025)
+    # the closed throttle: no fuel above the fuel cut, the idle's fuel per radian below it
+    # (1e-12: round-off; the cell across the cut speed itself is left out)
+    T_mot = FUEL.motoring_torque
+    assert c.rate(e.fuel_cut_speed + 60.0 * cc.RPM, -T_mot) == pytest.approx(0.0, abs=1e-15)
+    w = e.fuel_cut_speed - 60.0 * cc.RPM
+    assert c.rate(w, -T_mot) == pytest.approx(FUEL.idle_fuel_per_rad * w, rel=1e-12)
+
+
+def test_a_shift_s_cost_is_its_flywheel_s_rev_match_and_gap_and_at_most_the_full_slip_more():
+    # the cost's parts by physics, not by its own formula: at least the flywheel's energy change
+    # J |we_new^2 - we_now^2| / 2 at the marginal fuel per joule plus the declutched gap's
+    # SHIFT_SLIP_IN s at the model's no-load rate (2.5 %: the grid's error, as above); at most
+    # that plus a clutch that slips the whole speed difference d off the flywheel (J d^2 / 2)
+    # while the demand's torque T rises through it at SLIP_IN_RATE (T d (T / rate) / 2)
+    c = Costs()
+    e, f = DESIGN.engine, cc.fuel_per_joule(DESIGN.engine)
+    J = e.inertia
+    for we_now, we_new in ((2400.0, 1500.0), (1500.0, 2400.0), (1800.0, 1700.0)):
+        we_now, we_new = we_now * cc.RPM, we_new * cc.RPM
+        for P in (0.0, 5e3, 20e3):
+            d, T = abs(we_new - we_now), P / we_new
+            base = 0.5 * J * abs(we_new ** 2 - we_now ** 2) * f
+            gap = float(FUEL.rate(we_now, 0.0)) * cc.SHIFT_SLIP_IN
+            most = (0.5 * J * d * d + 0.5 * T * d * T / cc.SLIP_IN_RATE) * f
+            cost = c.cost(we_now, we_new, P)
+            assert base + 0.975 * gap <= cost <= base + 1.025 * gap + most
+    # a higher power costs more slip-in work
+    assert c.cost(2400 * cc.RPM, 1500 * cc.RPM, 20e3) > c.cost(2400 * cc.RPM, 1500 * cc.RPM, 5e3)
+
+
+def _no_pay_case(c: Costs):
+    """(w, we_target, we_now, power): the 3rd's lowest speed 8 % above a 1800 rpm target (out of
+    the band: an upshift is due) at a power where the shift saves fuel over the horizon, but less
+    than it costs (the flat map's valley: the present gear's higher speed burns nearly as little)."""
+    target = 1800.0 * cc.RPM
+    we_now = 1.08 * target
+    w = _at_edge(EDGE_GEAR, we_now, low=True)
+    assert we_now > (1.0 + cc.SPEED_BAND) * target
+    assert abs(alpha_for(w, DESIGN.gear_ratios[_middle_gear(w, target)], target)) < 1.0
+    for P in np.arange(2e3, 15e3, 50.0):
+        saved = c.saved(we_now, target, P)
+        if 0.0 < saved < c.cost(we_now, target, P) and P / we_now < FUEL.full_load(we_now):
+            return w, target, we_now, float(P)
+    raise AssertionError("no power where the shift saves less than it costs")
+
+
+def test_a_shift_out_of_the_band_that_does_not_pay_for_itself_is_not_taken():
+    # a positive saving below the cost: the gear is kept, update after update (the saving and
+    # the cost do not change while the target and the wheels stand still); the same look with a
+    # power the gear cannot carry shifts at once, into the middle gear
+    c = Costs()
+    w, target, we_now, P = _no_pay_case(c)
+    s = Strategy()
+    assert [s.gear(w, EDGE_GEAR, target, P) for _ in range(500)] == [EDGE_GEAR] * 500
+    assert Strategy().gear(w, EDGE_GEAR, target) == _middle_gear(w, target)
+
+
+def test_a_shift_out_of_the_band_that_pays_for_itself_is_taken_and_not_with_a_shorter_horizon(
+        monkeypatch):
+    # the same gear and target at a light load: the saving (the present gear's higher speed's
+    # friction) is more than the cost, and the shift goes at once into the middle gear. With the
+    # horizon cut to where that saving falls below the same cost the gear stays: the choice
+    # weighs the two
+    c = Costs()
+    w, target, we_now, _ = _no_pay_case(c)
+    P = 3e3
+    saved, cost = c.saved(we_now, target, P), c.cost(we_now, target, P)
+    assert saved > cost > 0.0
+    assert Strategy().gear(w, EDGE_GEAR, target, P) == _middle_gear(w, target)
+    monkeypatch.setattr(cc, "SHIFT_HORIZON", 0.5 * cc.SHIFT_HORIZON * cost / saved)
+    short = Costs()
+    assert short.saved(we_now, target, P) < short.cost(we_now, target, P)
+    assert Strategy().gear(w, EDGE_GEAR, target, P) == EDGE_GEAR
+
+
+def test_a_gear_that_cannot_carry_the_demand_shifts_whatever_the_shift_costs():
+    # the 3rd's highest speed 8 % below a 2000 rpm target (a downshift is due) at two powers
+    # where the shift saves less than it costs (the lower gear's higher speed burns more): the
+    # one the 3rd's full load carries keeps the gear; the one above its full load there shifts
+    # at once, into the middle gear
+    c = Costs()
+    target = 2000.0 * cc.RPM
+    we_now = target / 1.08
+    w = _at_edge(EDGE_GEAR, we_now, low=False)
+    full = float(FUEL.full_load(we_now)) * we_now          # W: the 3rd's most at we_now
+    carried, uncarried = 0.8 * full, 1.15 * full
+    for P in (carried, uncarried):
+        assert c.saved(we_now, target, P) < c.cost(we_now, target, P), P
+    assert Strategy().gear(w, EDGE_GEAR, target, carried) == EDGE_GEAR
+    assert Strategy().gear(w, EDGE_GEAR, target, uncarried) == _middle_gear(w, target)
+
+
+def test_an_engine_past_its_rated_speed_shifts_whatever_the_shift_costs():
+    # coasting (no power asked, the target the overrun speed): in the 1st past the rated speed
+    # and in the 2nd at 3000 rpm the closed throttle burns nothing either way (both above the
+    # fuel cut), so a shift saves nothing and costs its gap and rev-match: the 2nd keeps its
+    # gear, the 1st past the rated speed shifts
+    e = DESIGN.engine
+    c = Costs()
+    target = cc.overrun_speed(e)
+    for gear, we_now, kept in ((1, 3000.0 * cc.RPM, True), (0, 1.05 * e.max_power_speed, False)):
+        w = _at_edge(gear, we_now, low=True)
+        new = _middle_gear(w, target)
+        assert c.rate(we_now, -FUEL.motoring_torque) == 0.0 and c.rate(target, -FUEL.motoring_torque) == 0.0
+        assert c.cost(we_now, target, 0.0) > 0.0
+        assert Strategy().gear(w, gear, target, 0.0) == (gear if kept else new)

@@ -272,7 +272,10 @@ CYCLE_BOUNDS = {
     "engine_damping": (0.0, False, 2000.0), "Kleak": (0.0, False, 1e-3), "n2": (0.005, False, 200.0),
     "slip_in_rate": (0.0, True, 1e7), "full_load_speeds": (0.0, False, 21000.0),
     "full_load_torques": (0.0, True, 3.4e4), "kickdown_release": (0.0, False, 1.0 + 1e-12),
-    "kickdown_delay": (0.0, False, 100.0), "w_overrun": (3.0, False, 21000.0)}
+    "kickdown_delay": (0.0, False, 100.0), "w_overrun": (3.0, False, 21000.0),
+    "fuel_speeds": (0.0, False, 21000.0), "fuel_torques": (-1e5, False, 3.4e4),
+    "fuel_rates": (0.0, False, 35.0), "fuel_per_joule": (1e-8, False, 2.5e-6),
+    "shift_horizon": (0.0, False, 1000.0), "engine_inertia": (1e-3, False, 100.0)}
 
 
 def _outside(bounds: dict) -> list[tuple[str, str, str]]:
@@ -392,3 +395,19 @@ def test_the_default_configs_compile_inside_every_range(monkeypatch) -> None:
             for config in ("paper", "realistic"):
                 mujoco.MjData(build_cycle_model(design, transmission, config))
         mujoco.MjData(build_ramp_model("realistic", design))
+
+
+def test_the_cycle_controller_refuses_a_fuel_grid_that_is_not_regular_or_does_not_fit(monkeypatch) -> None:
+    """The efficient gear choice's fuel table is indexed by equal steps (FuelRate): a speed axis
+    with one point moved, or a rate list one short of speeds x torques, is refused naming it."""
+    from hcvt_mj.scenarios.cycle.control import plugin_config
+
+    config = plugin_config(DESIGN, "cvt")
+    w = config["fuel_speeds"].split()
+    moved = " ".join([w[0], repr(float(w[1]) + 1.0), *w[2:]])
+    with pytest.raises(ValueError, match="fuel_speeds and fuel_torques must rise in equal steps"):
+        _compile_cycle(monkeypatch, "fuel_speeds", moved)
+    monkeypatch.undo()
+    short = " ".join(config["fuel_rates"].split()[:-1])
+    with pytest.raises(ValueError, match="config key 'fuel_rates' needs at least"):
+        _compile_cycle(monkeypatch, "fuel_rates", short)

@@ -104,40 +104,51 @@ def test_the_shift_rule_is_the_plugins_hysteresis():
             assert mine == laws.next_gear(float(w_hat), gear), (w_hat, gear)
 
 
-def test_the_efficient_gear_choice_is_the_plugins_band_and_hold():
+def test_the_efficient_gear_choice_is_the_plugins_band_hold_and_shift_cost():
     """Targets dithering across a gear's edge and leaving the band, crossing between two gears'
     reach (the hold against a shift back), and a constant target while the wheels slow (shifts
-    on in one direction), fed to the twin's EfficientGear and to the plugin's exported
-    hcvt_cycle_efficient_gear at its period: the same gear at every update (the hold's clock and
-    last direction included)."""
-    from tests.test_cycle_strategy import Strategy, _dither, _edge, _unit_wheel_speed
+    on in one direction), each with the driver's power a demand no gear carries (the shift's cost
+    unweighed), random from coasting to beyond the full load (45 kW: the full load at 2400 rpm,
+    the 3rd's top here, gives 40 kW), or none (coasting); and targets
+    out of the band at powers swept across where a shift stops paying for itself: fed to the
+    twin's EfficientGear and to the plugin's exported hcvt_cycle_efficient_gear at its period,
+    the same gear at every update (the hold's clock and last direction included)."""
+    from tests.test_cycle_strategy import Strategy, _at_edge, _dither, _edge, _unit_wheel_speed
 
     w, we = _edge()
+    w_top = _at_edge(2, 2000.0 * cc.RPM / 1.08, low=False)     # the 3rd's top 8 % below 2000 rpm
     u = 1200.0 * cc.RPM
     rng = np.random.default_rng(3)
     n_dither = int(round(10.0 / cc.CONTROL_DT)) + 300
+    dither = np.r_[_dither(we, 0.04, 1.0, 5.0), _dither(we * 1.3, 0.1, 0.7, 5.0), np.full(300, we * 0.7)]
+    cross = rng.uniform(1.55, 2.25, 3000) * u
+    sweep = np.repeat(np.linspace(0.0, 30e3, 61), 50)        # W, each held 0.5 s
     scripts = [
-        (np.full(n_dither, w), 2, np.r_[_dither(we, 0.04, 1.0, 5.0), _dither(we * 1.3, 0.1, 0.7, 5.0),
-                                        np.full(300, we * 0.7)]),
-        (np.full(3000, _unit_wheel_speed(u)), 2, rng.uniform(1.55, 2.25, 3000) * u),
-        (np.linspace(w, 0.3 * w, 400), 3, np.full(400, we * 0.6)),
+        (np.full(n_dither, w), 2, dither, np.full(n_dither, np.inf)),
+        (np.full(n_dither, w), 2, dither, rng.uniform(0.0, 30e3, n_dither)),
+        (np.full(3000, _unit_wheel_speed(u)), 2, cross, np.full(3000, np.inf)),
+        (np.full(3000, _unit_wheel_speed(u)), 2, cross, rng.uniform(0.0, 45e3, 3000)),
+        (np.linspace(w, 0.3 * w, 400), 3, np.full(400, we * 0.6), np.full(400, np.inf)),
+        (np.linspace(w, 0.3 * w, 400), 3, np.full(400, cc.overrun_speed(DESIGN.engine)), np.zeros(400)),
+        (np.full(sweep.size, w), 2, np.full(sweep.size, we / 1.08), sweep),
+        (np.full(sweep.size, w_top), 2, np.full(sweep.size, 2000.0 * cc.RPM), sweep),
     ]
     total = 0
-    for ws, g0, targets in scripts:
+    for ws, g0, targets, powers in scripts:
         plugin = Strategy()
         twin = _Strategy(DesignSet.of([DESIGN]), "cvt", "efficient", CONTROLS, cc.CONTROL_DT)
         g_p = g_t = g0
         changes = 0
-        for wk, x in zip(ws, targets):
-            new = plugin.gear(float(wk), g_p, float(x))
+        for wk, x, p in zip(ws, targets, powers):
+            new = plugin.gear(float(wk), g_p, float(x), float(p))
             changes += new != g_p
             g_p = new
             g_t = int(twin.efficient_gear(float(wk), np.array([g_t]), np.array([x]),
-                                          np.array([True]))[0])
+                                          np.array([True]), np.array([p]))[0])
             assert g_t == g_p
         assert changes >= 1             # each sequence does shift (and both agree on when)
         total += changes
-    assert total >= 6                   # the crossing and the slowing shift more than once
+    assert total >= 12                  # the crossings and the slowing shift more than once
 
 
 def test_the_efficient_target_is_the_plugins_with_and_without_power():
@@ -172,6 +183,9 @@ def test_the_settings_are_the_plugins():
     assert [float(x) for x in cfg["ool_speeds"].split()] == list(c.ool_speeds)
     assert [float(x) for x in cfg["full_load_speeds"].split()] == list(c.full_load_speeds)
     assert [float(x) for x in cfg["full_load_torques"].split()] == list(c.full_load_torques)
+    for key in ("fuel_speeds", "fuel_torques", "fuel_rates"):
+        assert [float(x) for x in cfg[key].split()] == list(getattr(c, key)), key
+    assert float(cfg["engine_inertia"]) == DESIGN.engine.inertia
     for key, value in (("slip_lock", c.slip_lock), ("neutral_margin", c.neutral_margin),
                        ("preview", c.preview), ("hold_time", c.hold_time),
                        ("speed_band", c.speed_band), ("ool_rate", c.ool_rate),
@@ -180,7 +194,8 @@ def test_the_settings_are_the_plugins():
                        ("kickdown_release", c.kickdown_release),
                        ("kickdown_delay", c.kickdown_delay), ("w_overrun", c.w_overrun),
                        ("shift_slip_in", c.shift_slip_in), ("shift_timeout", c.shift_timeout),
-                       ("sync_time", c.sync_time), ("slip_in_rate", c.slip_in_rate)):
+                       ("sync_time", c.sync_time), ("slip_in_rate", c.slip_in_rate),
+                       ("fuel_per_joule", c.fuel_per_joule), ("shift_horizon", c.shift_horizon)):
         assert float(cfg[key]) == value, key
 
 

@@ -103,7 +103,11 @@ class Controls:
     Pmax); the shift's declutched gap (the plugin's kShift: at least shift_slip_in s, ended once
     the engine's rev-matching, time constant sync_time s, is within 25 % of the new gear's speed,
     or at shift_timeout s; the defaults: no gap) and the CVT's clutch and engine torque slew
-    after a launch or a shift (N m/s; the default: a step)."""
+    after a launch or a shift (N m/s; the default: a step); the efficient gear choice's shift
+    cost (the plugin's ShiftPays): the fuel rate's regular grid (speeds rad/s, torques N m, rates
+    kg/s speed-major: the plugin's ``fuel_speeds``, ``fuel_torques``, ``fuel_rates``), the fuel
+    per joule of work (kg/J) and the saving's horizon (s; the defaults: no table, every shift out
+    of the band goes, the cost unweighed)."""
 
     preview: float
     driver_ki: float
@@ -133,6 +137,11 @@ class Controls:
     shift_timeout: float = 0.0
     sync_time: float = 0.0
     slip_in_rate: float = math.inf
+    fuel_speeds: tuple[float, ...] = ()
+    fuel_torques: tuple[float, ...] = ()
+    fuel_rates: tuple[float, ...] = ()
+    fuel_per_joule: float = 0.0
+    shift_horizon: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -264,6 +273,11 @@ class _Strategy:
         self.idle = ds.base.engine.idle_speed
         self.nd_stock = ds.base.nd
         self.over = np.zeros(n)                           # s the demand is above the full load
+        # the efficient gear choice's shift cost: the line's cap on the tyre torque (the
+        # plugin's wheel_torque_max, both wheels), the flywheel, the motoring torque
+        self.T_wheels_max = 2.0 * c.p_margin * hs.Pmax * r.nd * hs.Vm / (2.0 * r.nh * r.nr)
+        e = ds.base.engine
+        self.Je, self.T_mot = e.inertia, e.motoring_mep * e.displacement / (4.0 * math.pi)
 
     def ratio(self, alpha: Array, gear: NDArray[np.int64]) -> Array:
         """we / w: nd Nt (stock); nd Nt / (P1 (1 - k alpha)) (Eq. 26)."""
@@ -317,7 +331,7 @@ class _Strategy:
         step = c.ool_rate * self.dt
         self.target = np.where(mask, self.target + np.clip(want - self.target, -step, step),
                                self.target)
-        return self.efficient_gear(w, gear, self.target, mask)
+        return self.efficient_gear(w, gear, self.target, mask, power)
 
     def optimal_gear(self, w, gear: NDArray[np.int64]) -> NDArray[np.int64]:
         """The plugin's OptimalGear at wheel speed ``w`` at the step's start :attr:`now`: the
@@ -373,15 +387,16 @@ class _Strategy:
         return np.where(mask, g, gear)
 
     def efficient_gear(self, w: float, gear: NDArray[np.int64], we: Array,
-                       mask: NDArray[np.bool_]) -> NDArray[np.int64]:
+                       mask: NDArray[np.bool_], power: Array | float = math.inf) -> NDArray[np.int64]:
         """The plugin's EfficientGear at wheel speed ``w`` with the target engine speeds ``we``
-        where ``mask``: keep the gear within the speed band, else the gear whose alpha holds the
-        target nearest its middle, else one gear towards it; a shift back against the last one
-        waits for the hold time after it."""
+        and the driver's power ``power`` (W) where ``mask``: keep the gear within the speed band,
+        else the gear whose alpha holds the target nearest its middle, else one gear towards it; a
+        shift back against the last one waits for the hold time after it; and a shift goes only
+        where it pays (:meth:`shift_pays`; ``power`` inf: a demand no gear carries, every shift
+        out of the band goes)."""
         c = self.c
         self.in_gear = np.where(mask, self.in_gear + self.dt, self.in_gear)
-        cw = self.cvt_nd * self.Nt[gear] / self.P1 * w
-        we_now = np.minimum(np.maximum(we, cw / (1.0 + self.k)), cw / (1.0 - self.k))
+        we_now = self.gear_speed(w, gear, we)
         b = 1.0 + c.speed_band
         out = mask & ~((we / b <= we_now) & (we_now <= we * b))
         if not out.any():                         # most updates: every design keeps its gear
@@ -396,9 +411,76 @@ class _Strategy:
         hold = ((d * self.last_dir < 0) & (self.in_gear < c.hold_time)
                 & (0.9 * c.w_floor < we_now) & (we_now < self.w_rated))
         change = out & (new != gear) & ~hold
+        if change.any():
+            change = change & self.shift_pays(w, we_now, self.gear_speed(w, new, we), power)
         self.in_gear = np.where(change, 0.0, self.in_gear)
         self.last_dir = np.where(change, d, self.last_dir)
         return np.where(change, new, gear)
+
+    def gear_speed(self, w: float, gear: NDArray[np.int64], we: Array) -> Array:
+        """The plugin's GearSpeed: the engine speed nearest ``we`` that ``gear``'s stroke gives at
+        wheel speed ``w`` (Eq. 26, alpha within [-1, 1])."""
+        cw = self.cvt_nd * self.Nt[gear] / self.P1 * w
+        return np.minimum(np.maximum(we, cw * (1.0 / (1.0 + self.k))), cw * (1.0 / (1.0 - self.k)))
+
+    def fuel_rate(self, we: Array, Te: Array) -> Array:
+        """The plugin's FuelRate: the fuel rate (kg/s) bilinear on the controls' grid (speeds
+        held at its ends, torques held at its first and carried on the last cell's slope past
+        its last)."""
+        c = self.c
+        ws, Ts = c.fuel_speeds, c.fuel_torques
+        nw, nT = len(ws), len(Ts)
+        rate = np.asarray(c.fuel_rates, float)
+        dw = (ws[nw - 1] - ws[0]) / (nw - 1)
+        dT = (Ts[nT - 1] - Ts[0]) / (nT - 1)
+        x = (np.asarray(we, float) - ws[0]) / dw
+        y = (np.asarray(Te, float) - Ts[0]) / dT
+        x = np.where(x > 0, np.where(x < nw - 1, x, float(nw - 1)), 0.0)
+        y = np.where(y > 0, y, 0.0)
+        i = np.minimum(x.astype(np.int64), nw - 2)
+        j = np.minimum(y.astype(np.int64), nT - 2)
+        fw, fT = x - i, y - j
+        k = i * nT + j
+        return ((1.0 - fw) * (1.0 - fT) * rate[k] + fw * (1.0 - fT) * rate[k + nT]
+                + (1.0 - fw) * fT * rate[k + 1] + fw * fT * rate[k + nT + 1])
+
+    def shift_cost(self, we_now: Array, we_new: Array, power: Array) -> Array:
+        """The plugin's ShiftCost (kg): the declutched gap at the no-load rate, the flywheel's
+        rev-match and the slip-in's clutch work at the fuel per joule (an estimate:
+        hcvt_mj.scenarios.cycle.control, SHIFT_HORIZON)."""
+        c, J = self.c, self.Je
+        t = c.shift_slip_in
+        d = np.abs(we_new - we_now)
+        gap = self.fuel_rate(we_now, np.zeros(np.shape(we_now))) * t
+        rev = 0.5 * J * np.abs(we_new * we_new - we_now * we_now)
+        reach = np.where(we_new < we_now, self.T_mot, full_load(c, we_now)) / J * t
+        slip = d * math.exp(-t / c.sync_time)
+        slip = np.where(slip > d - reach, slip, d - reach)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            T = np.where(power > 0, power / we_new, 0.0)
+        clutch = 0.5 * J * slip * slip + 0.5 * T * slip * (T / c.slip_in_rate)
+        return gap + (rev + clutch) * c.fuel_per_joule
+
+    def shift_pays(self, w: float, we_now: Array, we_new: Array, power: Array | float) -> NDArray[np.bool_]:
+        """The plugin's ShiftPays: a shift out of the band goes at once where the present gear
+        cannot carry the demand (the line's cap at ``w``, the full load at ``we_now``) or its
+        engine leaves [neutral_margin x idle, rated speed]; else where its saving over the
+        horizon, the fuel rate at ``we_now`` less the new gear's at ``we_new`` at the same power,
+        is more than its cost (:meth:`shift_cost`). Without the controls' fuel table every shift
+        goes."""
+        c = self.c
+        power = np.broadcast_to(np.asarray(power, float), np.shape(we_now))
+        if not c.fuel_rates:
+            return np.ones(np.shape(we_now), bool)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            forced = ((power > self.T_wheels_max * w) | (we_now < c.neutral_margin * self.idle)
+                      | (we_now > self.w_rated) | ((power > 0) & (power / we_now > full_load(c, we_now))))
+            T_now = np.where(power > 0, power / we_now, -self.T_mot)
+            T_new = np.where(power > 0, power / we_new, -self.T_mot)
+        finite = np.where(forced, 0.0, power)        # (the forced ones' own numbers unused)
+        saved = c.shift_horizon * (self.fuel_rate(we_now, np.where(forced, 0.0, T_now))
+                                   - self.fuel_rate(we_new, np.where(forced, 0.0, T_new)))
+        return forced | (saved > self.shift_cost(we_now, we_new, finite))
 
 
 def stock_gear(c: Controls, nd: float, Nt: Array, w_rated: float, w, gear, T_wheels, over):

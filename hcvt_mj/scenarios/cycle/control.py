@@ -109,7 +109,9 @@ P_MARGIN = 0.95            # the CVT's torque cap at this x Pmax: room for the w
 # * else shift into the gear whose alpha holds the target nearest its middle (the least |alpha|):
 #   from there the target can move by the most before the next shift (a factor 1 / (1 - k) = 1.33
 #   up or 1 + k = 1.25 down from the middle), and the hydrostat carries the least flow (Eqs.
-#   9-11); where no gear can hold it, one gear towards it.
+#   9-11); where no gear can hold it, one gear towards it;
+# * and that shift only where it pays for itself: the fuel it saves over SHIFT_HORIZON more than
+#   its cost, unless the present gear cannot carry the demand (SHIFT_HORIZON below).
 #
 # The target follows the power the driver asks for (a rise at once, a fall low-passed over
 # POWER_TIME, so shifts follow the trend), moving at most OOL_RATE per second so the flywheel's
@@ -151,6 +153,48 @@ W_FLOOR = 1100.0 * RPM     # rad/s, the lowest target speed
 POWER_TIME = 0.1
 HOLD_TIME = 3.0            # s, a shift back waits this long after the last shift (no hunting)
 SPEED_BAND = 0.05          # the engine within 5 % of the target speed: no shift
+# The shift's cost in the gear choice (plugin ShiftPays, ShiftCost, FuelRate; the twin's
+# _Strategy.shift_pays). A shift out of the band goes only where the fuel it saves over
+# SHIFT_HORIZON, the rate at the present gear's speed we_now less the rate at the new gear's
+# we_new for the power the driver asks for (the closed throttle's motoring torque where he asks
+# for none), is more than its cost; unless the present gear cannot carry the demand (its full
+# load at we_now, or the line's cap, wheel_torque_max, at the wheel speed) or its engine is below
+# NEUTRAL_MARGIN x idle or above the rated speed: then it shifts as without the cost. The cost,
+# AN ESTIMATE (the plugin's shift: kShift, then the slip-in of LaunchSpeed rolling):
+# * the declutched gap: SHIFT_SLIP_IN s at the fuel model's no-load rate at we_now (the upper
+#   side: an upshift's gap on the closed throttle burns nothing above the fuel cut, and under a
+#   Willans line the demand the gap defers costs the same later);
+# * the flywheel's rev-match, J |we_new^2 - we_now^2| / 2 (J the engine's inertia), lost to the
+#   engine's friction or bought with fuel;
+# * the slip-in's clutch work: the slip the gap leaves (the rev-match's exponential over
+#   SYNC_TIME, or its torque's limit, the motoring torque down and the full load up, after
+#   SHIFT_SLIP_IN s) taken off the flywheel, J slip^2 / 2, plus the demand's torque T = P /
+#   we_new through the clutch while its capacity rises to it at SLIP_IN_RATE and the slip falls
+#   to none, T slip (T / SLIP_IN_RATE) / 2;
+# the works at the fuel per joule of the engine's marginal efficiency (fuel_per_joule: the fuel
+# model's light-load rule, its least from idle to the rated speed, 0.254 on the Ranger's map).
+# Sources: the plugin's own shift (its timing and torques), the fuel model (hcvt_mj.paper.fuel),
+# the flywheel's kinetic energy; no measured shift fuel of a real powertrain. About 0.07-0.17 g
+# a shift on UDDS's speeds, against 0.3-0.6 g saved over 20 s at light load.
+# The horizon: at HOLD_TIME (3 s) the rule refused the upshifts of an accelerating car in a low
+# gear (the rev-match grows with the speed gap as fast as the saving, J w against T_f H): UDDS
+# 0.9136 L (paper config, 87 gear changes) against 0.8082 L without the cost, the engine up to
+# 4500 rpm; 6 s 0.8092 L. From 8 s on it is neutral, MuJoCo (`hcvt cycle CYCLE --strategy
+# efficient [--config realistic]`, L, paper / realistic config; without the cost UDDS 0.8082 /
+# 1.0696, HWFET 0.9154 / 1.3361, gear changes 152 / 172 and 10 / 16): 8 s UDDS 0.8085 / 1.0700,
+# 10 s 0.8084 / 1.0714 (HWFET 0.9154 / 1.3375), 12 s 0.8082 / 1.0706 (HWFET 0.9154 / 1.3362),
+# 15 s 0.8081 / 1.0706, 20 s 0.8083 / 1.0702 (146 / 165 gear changes; HWFET 0.9154 / 1.3362,
+# 10 / 16), all valid: within 0.2 % of the drives without it, none nearer the bound. 20 s is
+# about twice UDDS's mean time between gear changes (9 s), the saving's likely life. Without
+# the rev-match in the cost the 3 s horizon too was neutral (UDDS 0.8087 / 1.0720 L): the
+# shifts' own cost is not where UDDS's gap to its bound lies. (The other horizons' figures came
+# from the same command with this setting changed before the run, the one without the rev-match
+# from a build of the plugin without it: not from a command in the repository.)
+SHIFT_HORIZON = 20.0      # s, the shift's fuel saving counted over this long
+# the fuel rate's table for the shift's cost (fuel_grid): speeds x torques, regular; about 50 rpm
+# and 3.5 N m apart for the Ranger. Bilinear on it the rate is within 0.8 % of the model's at 99 %
+# of the points below the full load (2.4 % at most, at the map's lowest torque column's kink)
+FUEL_GRID = (82, 61)
 OOL_POWER_STEP = 500.0     # W, the optimal line's table: one speed per this much power
 # rpm above the engine's fuel-cut speed (the vehicle file's fuel_cut_rpm): the efficient target
 # where the driver asks for no power (coasting, braking). At W_FLOOR (1100 rpm, below the cut) the
@@ -245,6 +289,38 @@ def overrun_speed(engine) -> float:
 
 
 @functools.lru_cache(maxsize=8)
+def fuel_grid(engine) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+    """The efficient gear choice's fuel rates of ``engine`` (a design's frozen [engine]): the fuel
+    model's own rate (:meth:`hcvt_mj.paper.fuel.FuelModel.rate`, its one source) on
+    :data:`FUEL_GRID` regular speeds from idle to the rated-power speed and torques from minus the
+    motoring torque to the peak torque: (speeds rad/s, torques N m, rates kg/s speed-major), the
+    plugin's bilinear table. Kept per engine."""
+    import numpy as np
+
+    from hcvt_mj.paper.fuel import FuelModel
+
+    fuel = FuelModel(engine)
+    w = np.linspace(engine.idle_speed, engine.max_power_speed, FUEL_GRID[0])
+    T = np.linspace(-fuel.motoring_torque, engine.max_torque, FUEL_GRID[1])
+    rate = fuel.rate(w[:, None], T[None, :])
+    return (tuple(float(x) for x in w), tuple(float(x) for x in T),
+            tuple(float(x) for x in rate.ravel()))
+
+
+def fuel_per_joule(engine) -> float:
+    """kg/J: the fuel of a joule of work at ``engine``'s marginal efficiency (the fuel model's
+    light-load rule, :meth:`hcvt_mj.paper.fuel.FuelModel.marginal_efficiency`), its least from
+    idle to the rated-power speed: the shift cost's flywheel and clutch work."""
+    import numpy as np
+
+    from hcvt_mj.paper.fuel import FuelModel
+
+    w = np.linspace(engine.idle_speed, engine.max_power_speed, FUEL_GRID[0])
+    eta = float(np.min(FuelModel(engine).marginal_efficiency(w)))
+    return 1.0 / (eta * engine.fuel_lhv)
+
+
+@functools.lru_cache(maxsize=8)
 def _full_load(engine) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """The full-load table (speeds rad/s, torques N m) of ``engine``'s scaled map, kept per engine."""
     from hcvt_mj.paper.fuel import FuelModel
@@ -298,6 +374,7 @@ def plugin_config(design: Design, transmission: str, losses=None) -> dict[str, s
     }
     if transmission == "cvt":
         r, hs = design.ratios("as_built"), design.hydrostat
+        fuel_w, fuel_T, fuel_r = fuel_grid(e)
         cfg.update({
             "P1": r.P1, "cvt_nd": r.nd, "K": r.K, "Vp_over_Vm": hs.Vp / hs.Vm, "Vm": hs.Vm,
             "wo": design.nominal.wo,
@@ -309,7 +386,12 @@ def plugin_config(design: Design, transmission: str, losses=None) -> dict[str, s
             "ool_rate": OOL_RATE, "w_floor": W_FLOOR, "power_time": POWER_TIME,
             "hold_time": HOLD_TIME, "speed_band": SPEED_BAND, "engine_damping": ENGINE_DAMPING,
             "Kleak": leakage_coefficient(hs.Vp, hs.Vm, losses) if losses is not None else 0.0,
-            "n2": r.n2, "slip_in_rate": SLIP_IN_RATE, "w_overrun": overrun_speed(e)})
+            "n2": r.n2, "slip_in_rate": SLIP_IN_RATE, "w_overrun": overrun_speed(e),
+            # the shift's cost in the efficient gear choice: the fuel model sampled, the
+            # marginal fuel per joule, the horizon, the flywheel
+            "fuel_speeds": list(fuel_w), "fuel_torques": list(fuel_T), "fuel_rates": list(fuel_r),
+            "fuel_per_joule": fuel_per_joule(e), "shift_horizon": SHIFT_HORIZON,
+            "engine_inertia": e.inertia})
     return {k: _text(v) for k, v in cfg.items()}
 
 

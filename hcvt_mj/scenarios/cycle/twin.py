@@ -30,7 +30,8 @@ def controls(design: Design, upshift_mps: tuple[float, ...] | None = None) -> Co
     e = design.engine
     if e is None:
         raise ValueError(f"{design.name}: the vehicle file has no [engine] section")
-    full_w, full_T = cc._full_load(e)          # the table the plugin's config gets
+    full_w, full_T = cc._full_load(e)          # the tables the plugin's config gets
+    fuel_w, fuel_T, fuel_r = cc.fuel_grid(e)
     return Controls(
         preview=cc.PREVIEW, driver_ki=cc.DRIVER_KI, control_dt=cc.CONTROL_DT,
         launch_speed=(cc.LAUNCH_RPM[0] * cc.RPM, cc.LAUNCH_RPM[1] * cc.RPM),
@@ -45,7 +46,9 @@ def controls(design: Design, upshift_mps: tuple[float, ...] | None = None) -> Co
         speed_band=cc.SPEED_BAND, p_margin=cc.P_MARGIN,
         kickdown_release=cc.KICKDOWN_RELEASE, kickdown_delay=cc.KICKDOWN_DELAY,
         w_overrun=cc.overrun_speed(e), shift_slip_in=cc.SHIFT_SLIP_IN,
-        shift_timeout=cc.SHIFT_TIMEOUT, sync_time=cc.SYNC_TIME, slip_in_rate=cc.SLIP_IN_RATE)
+        shift_timeout=cc.SHIFT_TIMEOUT, sync_time=cc.SYNC_TIME, slip_in_rate=cc.SLIP_IN_RATE,
+        fuel_speeds=fuel_w, fuel_torques=fuel_T, fuel_rates=fuel_r,
+        fuel_per_joule=cc.fuel_per_joule(e), shift_horizon=cc.SHIFT_HORIZON)
 
 
 def run_twin(cycle, designs, transmission: str = "cvt", strategy: str = "paper",
