@@ -172,7 +172,9 @@ SPEED_BAND = 0.05          # the engine within 5 % of the target speed: no shift
 #   we_new through the clutch while its capacity rises to it at SLIP_IN_RATE and the slip falls
 #   to none, T slip (T / SLIP_IN_RATE) / 2;
 # the works at the fuel per joule of the engine's marginal efficiency (fuel_per_joule: the fuel
-# model's light-load rule, its least from idle to the rated speed, 0.254 on the Ranger's map).
+# model's light-load rule, its least from idle to the rated speed: 0.254 on the Ranger's map, at
+# the rated speed; 0.38, the indicated bound's, below 4200 rpm, so the upper side of the cost;
+# with 0.38 the UDDS figures below were 0.8311 L at 3 s and 0.8083 L at 20 s, paper config).
 # Sources: the plugin's own shift (its timing and torques), the fuel model (hcvt_mj.paper.fuel),
 # the flywheel's kinetic energy; no measured shift fuel of a real powertrain. About 0.07-0.17 g
 # a shift on UDDS's speeds, against 0.3-0.6 g saved over 20 s at light load.
