@@ -86,7 +86,7 @@ enum { kInFfGear = kInUpshift + kMaxGears - 1, kInFfWe, kInputs };     // the op
 enum { kSArmed = kRow, kSStep, kSState, kSTstate, kSGear, kSAlpha, kSIdleI, kSDriverI, kSGearSet,
        kSAlphaSet, kSLocked, kSCapacity, kSBrake, kSTarget, kSPower, kSInGear, kSX0, kSJe, kSMbase,
        kSStrategy, kSRolling, kSUp, kSFfGear = kSUp + kMaxGears, kSFfWe,
-       kSTeCeiling, kSOver, kSLastDir, kNState };
+       kSTeCeiling, kSOver, kSLastDir, kSOverrun, kNState };
 // row columns (hcvt_mj.scenarios.cycle.drive.COLUMNS)
 enum { cT, cV, cVref, cX, cW, cWe, cW3, cTe, cF, cGear, cNt, cAlpha, cState, cLocked, cCapacity,
        cBrake, cClutch, cTw, cP, cQe, cPeq, cPfdof, cPften, cPcon, cProad, cHydIn, cHydOut, cWfl,
@@ -505,12 +505,14 @@ static mjtNum AlphaFor(const Cycle* c, mjtNum w, mjtNum Nt, mjtNum we) {
 }
 
 static int Optimal(const mjtNum* s);
+static int OptimalOverrun(const Cycle* c, const mjtNum* s, mjtNum power);
+static void OptimalTarget(const Cycle* c, mjtNum* s);
 static mjtNum OptimalAlpha(const Cycle* c, mjtNum w, mjtNum Nt, mjtNum we_ff);
 static int OptimalGear(const Cycle* c, int gear, mjtNum w, mjtNum gear_ff, mjtNum we_ff);
 static int OptimalRestart(const Cycle* c, const mjtNum* s, mjtNum w);
 
 static mjtNum StrategyAlpha(const Cycle* c, const mjtNum* s, mjtNum w, mjtNum Nt) {
-  if (Optimal(s)) return OptimalAlpha(c, w, Nt, s[kSFfWe]);
+  if (Optimal(s)) return OptimalAlpha(c, w, Nt, s[kSTarget]);
   if (!c->cvt) return 0.0;
   if (Efficient(s)) return Clip1(AlphaFor(c, w, Nt, s[kSTarget]));
   mjtNum demand = (1.0 / c->vp_vm) * (1.0 - Nt * (w / c->wo) / c->P1) / c->K;   // Eq. 43
@@ -682,7 +684,11 @@ static int StockGear(const Cycle* c, const mjtNum* up, mjtNum w, int gear, mjtNu
 
 static int StrategyGear(const Cycle* c, mjtNum* s, mjtNum w, int gear, mjtNum power,
                         mjtNum T_wheels) {
-  if (Optimal(s)) return OptimalGear(c, gear, w, s[kSFfGear], s[kSFfWe]);
+  if (Optimal(s)) {
+    s[kSOverrun] = OptimalOverrun(c, s, power);
+    if (s[kSOverrun] > 0.5) return EfficientGear(c, s, w, gear, c->w_overrun, power);
+    return OptimalGear(c, gear, w, s[kSFfGear], s[kSFfWe]);
+  }
   if (!c->cvt) {                  // the time the demand has been above the gear's full load
     mjtNum r = c->nd * c->gear[gear];
     s[kSOver] = T_wheels / r > FullLoad(c, r * w) ? s[kSOver] + c->dt : 0.0;
@@ -716,6 +722,30 @@ static int Optimal(const mjtNum* s) {
 // neutral_margin x idle (the bound locks down to the idle speed; below the margin the powertrain
 // declutches: on UDDS 0-300 s the realistic truck swung between drive and neutral every period
 // in 5th at 810 rpm).
+// the optimal CVT's overrun: the driver asks no power and the schedule asks no gear (the bound
+// declutched, stopped or braking there). The car then runs as the efficient strategy overruns:
+// its gear choice at the overrun speed w_overrun (above the fuel cut's) and the stroke that holds
+// it, so that the closed throttle brakes on the fuel cut as the car slows. In its last driving
+// gear, the stroke holding the schedule's last driven speed, the stroke ran out as the car slowed
+// and the engine fell below the fuel cut, burning at the motoring torque (the twin's UDDS: 7.73
+// -> 5.67 % above the bound with ideal parts, 5.58 -> 4.55 % with every loss; HWFET 1.44 -> 1.28
+// % and 0.62 -> 0.54 %)
+static int OptimalOverrun(const Cycle* c, const mjtNum* s, mjtNum power) {
+  return c->cvt && !(power > 0) && !(s[kSFfGear] >= 0 && s[kSFfGear] < c->ngear);
+}
+
+// the engine speed the optimal CVT's stroke holds (kSTarget), once a period: the schedule's, in
+// the overrun the overrun speed, moving at most ool_rate per second as the efficient target does.
+// The schedule's own speed is ramped at that rate, so it is followed exactly; the rate keeps the
+// stroke from jumping between the two speeds as the overrun begins and ends (with the jump the
+// flywheel's J w dratio/dt went through the line: UDDS 2.53 x Pmax with ideal parts, the relief
+// valve with every loss)
+static void OptimalTarget(const Cycle* c, mjtNum* s) {
+  mjtNum want = s[kSOverrun] > 0.5 ? c->w_overrun : s[kSFfWe];
+  mjtNum step = c->ool_rate * c->dt, d = want - s[kSTarget];
+  s[kSTarget] += d > step ? step : (d < -step ? -step : d);
+}
+
 static int OptimalGear(const Cycle* c, int gear, mjtNum w, mjtNum gear_ff, mjtNum we_ff) {
   if (!(gear_ff >= 0) || !(gear_ff < c->ngear)) return gear;
   int g = (int)gear_ff;
@@ -891,6 +921,7 @@ static Command Powertrain(const Cycle* c, mjtNum* s, mjtNum w, mjtNum we, mjtNum
     if (F > 0 && !stopping) {
       if (Optimal(s)) {
         s[kSGear] = gear = OptimalRestart(c, s, w);
+        s[kSOverrun] = 0.0;
       } else {
         s[kSLastDir] = 0.0;
         s[kSGear] = gear = c->cvt ? StrategyGear(c, s, w, 0, power, T_wheels)
@@ -1090,6 +1121,7 @@ static void Update(const Cycle* c, const mjModel* m, mjData* d, mjtNum* s, int f
   mjtNum v = row[cV], w = row[cW], we = row[cWe];
   if (!isfinite(v)) return;      // the loop reports the divergence
   s[kSFfGear] = in[kInFfGear], s[kSFfWe] = in[kInFfWe];     // the optimal strategy's, this period
+  if (c->cvt && Optimal(s)) OptimalTarget(c, s);
   // the driver (before the powertrain's update: its state and ratio of the last period)
   int gear = (int)s[kSGear];
   mjtNum ratio = Ratio(c, s[kSAlpha], c->gear[gear]);
@@ -1306,6 +1338,25 @@ HCVT_EXPORT int hcvt_cycle_optimal_command(const mjModel* m, mjData* d, int inst
   if (!c || gear < 0 || gear >= c->ngear || !alpha) return -1;
   int g = OptimalGear(c, gear, w, gear_ff, we_ff);
   *alpha = OptimalAlpha(c, w, c->gear[g], we_ff);
+  return g;
+}
+
+// the optimal CVT's period on the instance's state (the strategy set to optimal): the schedule's
+// gear_ff and we_ff read, the stroke's engine speed moved (OptimalTarget, with the overrun of the
+// period before), then the gear at wheel speed w in `gear` with the driver's power `power`
+// (StrategyGear: in the overrun the efficient choice at the overrun speed); the engine speed the
+// stroke then holds in *target, whether the car overruns in *overrun
+HCVT_EXPORT int hcvt_cycle_optimal_overrun(const mjModel* m, mjData* d, int instance, double w,
+                                           int gear, double gear_ff, double we_ff, double power,
+                                           double* target, int* overrun) {
+  const Cycle* c = (const Cycle*)d->plugin_data[instance];
+  if (!c || !c->cvt || gear < 0 || gear >= c->ngear || !target || !overrun) return -1;
+  mjtNum* s = d->plugin_state + m->plugin_stateadr[instance];
+  s[kSStrategy] = 2.0;                       // hcvt_mj.scenarios.cycle.control.STRATEGIES
+  s[kSFfGear] = gear_ff, s[kSFfWe] = we_ff;
+  OptimalTarget(c, s);
+  int g = StrategyGear(c, s, w, gear, power, 0.0);
+  *target = s[kSTarget], *overrun = s[kSOverrun] > 0.5;
   return g;
 }
 

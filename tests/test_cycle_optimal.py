@@ -107,6 +107,68 @@ def test_no_gear_asked_keeps_the_present_one_and_rest_takes_full_stroke():
     assert CVT(30.0, 4, 4, 1.0)[1] == -1.0
 
 
+_o = _lib.hcvt_cycle_optimal_overrun
+_o.restype = ctypes.c_int
+_o.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int, ctypes.c_double, ctypes.c_int,
+               ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.POINTER(ctypes.c_double),
+               ctypes.POINTER(ctypes.c_int)]
+
+
+class Period:
+    """The optimal CVT's period (``hcvt_cycle_optimal_overrun``) on a fresh model's data, its
+    state carried from call to call as the plugin carries it: (gear, target, overrun)."""
+
+    def __init__(self) -> None:
+        self.law = Law("cvt")
+
+    def __call__(self, w, gear, gear_ff, we_ff, power):
+        target, over = ctypes.c_double(np.nan), ctypes.c_int(-1)
+        g = _o(*self.law._a, w, gear, gear_ff, we_ff, power, ctypes.byref(target), ctypes.byref(over))
+        return g, target.value, bool(over.value)
+
+
+W_OVERRUN = cc.overrun_speed(DESIGN.engine)
+
+
+def test_the_optimal_cvt_overruns_where_no_power_and_no_gear_are_asked():
+    """Where the driver asks no power and the schedule no gear (the bound declutched or braking)
+    the CVT takes the efficient strategy's gear at the overrun speed (above the fuel cut's): from
+    5th, whose stroke at its end gives 1000 rpm at this wheel speed (below the cut), into the gear
+    whose stroke holds the overrun speed nearest its middle (Eq. 26). A gear asked, or power
+    asked: no overrun, the schedule's gear."""
+    top = len(DESIGN.gear_ratios) - 1
+    w = 1000.0 * RPM / ratio(1.0, top)
+    a = [(1.0 - R.nd * Nt * w / (R.P1 * W_OVERRUN)) / k for Nt in DESIGN.gear_ratios]
+    best = int(np.argmin([abs(x) if -1.0 <= x <= 1.0 else np.inf for x in a]))
+    assert best < top
+    g, _, over = Period()(w, top, NONE, 1000.0 * RPM, 0.0)
+    assert over and g == best
+    for gear_ff, power in ((2, 0.0), (NONE, 5000.0)):
+        g, _, over = Period()(w, top, gear_ff, ratio(0.0, 2) * w, power)
+        assert not over and g == (2 if gear_ff == 2 else top)
+
+
+def test_the_optimal_cvt_s_engine_speed_moves_at_the_efficient_target_s_rate():
+    """The engine speed the stroke holds (OptimalTarget) moves toward the schedule's at OOL_RATE
+    per second, one control period a call, and holds it once there; from the period after the
+    overrun begins, toward the overrun speed at the same rate (no jump of the stroke)."""
+    step = cc.OOL_RATE * cc.CONTROL_DT
+    p, w, we_ff = Period(), 30.0, 2000.0 * RPM
+    x = 0.0                                       # a fresh data's state (not armed)
+    for _ in range(int(we_ff / step) + 3):
+        _, target, _ = p(w, 2, 2, we_ff, 1000.0)
+        x = min(x + step, we_ff)
+        assert target == pytest.approx(x, rel=1e-12)      # (round-off of the sums)
+    assert target == we_ff
+    _, target, over = p(w, 2, NONE, we_ff, 0.0)  # the overrun begins: the target still moves
+    assert over and target == we_ff              # with the last period's
+    for _ in range(int((we_ff - W_OVERRUN) / step) + 3):
+        _, target, _ = p(w, 2, NONE, we_ff, 0.0)
+        x = max(x - step, W_OVERRUN)
+        assert target == pytest.approx(x, rel=1e-12)
+    assert target == pytest.approx(W_OVERRUN, rel=1e-12)
+
+
 def test_the_feed_forward_of_a_bound_asks_gears_where_it_drives_and_holds_its_speed_elsewhere():
     """A five-step bound: stop, slip in 1st, locked in 3rd, braking in 3rd (negative torque),
     neutral: gears asked only where the engine drives, the engine speed the bound's wherever its
@@ -203,8 +265,8 @@ def test_the_cvts_optimal_drive_follows_the_bounds_gears_and_burns_no_less_than_
 @pytest.mark.parametrize("transmission", ["cvt", "stock"])
 def test_the_twins_optimal_law_is_the_plugins(transmission):
     """The twin's mirror (twin/forward.py) against the plugin's exported law on a grid of
-    wheel speeds, present and asked gears and engine speeds: the same gear, the same stroke (to
-    rounding, 1e-12)."""
+    wheel speeds, present and asked gears and engine speeds (the stroke's engine speed caught up
+    with the schedule's): the same gear, the same stroke (to rounding, 1e-12)."""
     from hcvt_mj.bound.feedforward import Feedforward
     from hcvt_mj.twin.forward import DesignSet, _Strategy
     from hcvt_mj.scenarios.cycle.twin import controls
@@ -218,6 +280,7 @@ def test_the_twins_optimal_law_is_the_plugins(transmission):
                     ff = Feedforward(np.array([0.0]), np.array([ask]), np.array([rpm * RPM]))
                     st = _Strategy(DesignSet.of([DESIGN]), transmission, "optimal",
                                    controls(DESIGN), 0.1, ff)
+                    st.target = np.array([rpm * RPM])   # OptimalTarget caught up with it
                     g, alpha = law(w, gear, float(ask), rpm * RPM)
                     got = st.optimal_gear(w, np.array([gear]))
                     assert int(got[0]) == g, (w, gear, ask, rpm)

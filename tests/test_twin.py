@@ -151,6 +151,43 @@ def test_the_efficient_gear_choice_is_the_plugins_band_hold_and_shift_cost():
     assert total >= 12                  # the crossings and the slowing shift more than once
 
 
+def test_the_optimal_cvt_s_overrun_and_speed_are_the_plugins():
+    """The twin's optimal CVT (its _Strategy's OptimalTarget and, in the overrun, the efficient
+    gear at the overrun speed) against the plugin's exported hcvt_cycle_optimal_overrun at its
+    period: a schedule that asks a gear and a speed, then none while the driver coasts and
+    brakes and the car slows, then again, the driver's power random around zero: the same gear,
+    engine speed and overrun at every update."""
+    from types import SimpleNamespace
+
+    from tests.test_cycle_optimal import Period
+
+    rng = np.random.default_rng(5)
+    n = 3000
+    t = np.arange(n) * cc.CONTROL_DT
+    w = np.r_[np.linspace(60.0, 20.0, n // 2), np.linspace(20.0, 50.0, n - n // 2)]
+    gear_ff = np.where((t > 5.0) & (t < 20.0), -1, np.where(t < 5.0, 3, 2))
+    we_ff = np.where(t < 12.0, 2200.0, 1500.0) * cc.RPM
+    power = np.where((t > 4.0) & (t < 21.0), rng.uniform(-2e3, 0.0, n), rng.uniform(0.0, 8e3, n))
+    ff = SimpleNamespace(at=lambda now: (int(gear_ff[int(round(now / cc.CONTROL_DT))]),
+                                         float(we_ff[int(round(now / cc.CONTROL_DT))])))
+    twin = _Strategy(DesignSet.of([DESIGN]), "cvt", "optimal", CONTROLS, cc.CONTROL_DT, ff)
+    twin.target = np.zeros(1)                    # the plugin's fresh (unarmed) state
+    plugin = Period()
+    g_p = g_t = 3
+    overruns = 0
+    for i in range(n):
+        twin.now = float(t[i])
+        twin.optimal_target()
+        g_t = int(twin.gear(float(w[i]), np.array([g_t]), np.array([max(power[i], 0.0)]),
+                            np.array([True]))[0])
+        g_p, target, over = plugin(float(w[i]), g_p, float(gear_ff[i]), float(we_ff[i]),
+                                   max(float(power[i]), 0.0))
+        assert (g_t, bool(twin.overrun[0])) == (g_p, over), t[i]
+        assert float(twin.target[0]) == pytest.approx(target, rel=1e-12), t[i]   # round-off
+        overruns += over
+    assert overruns > 100 and g_p != 3          # it overran, and shifted
+
+
 def test_the_efficient_target_is_the_plugins_with_and_without_power():
     """The twin's WeTarget (its _Strategy's filter and target) against the plugin's exported
     hcvt_cycle_we_target at its period: both brought to the overrun speed at no power, then a

@@ -276,6 +276,7 @@ class _Strategy:
         self.idle = ds.base.engine.idle_speed
         self.nd_stock = ds.base.nd
         self.over = np.zeros(n)                           # s the demand is above the full load
+        self.overrun = np.zeros(n, bool)                  # the optimal CVT's overrun (gear())
         # the efficient gear choice's shift cost: the line's cap on the tyre torque (the
         # plugin's wheel_torque_max, both wheels), the flywheel, the motoring torque
         self.T_wheels_max = 2.0 * c.p_margin * hs.Pmax * r.nd * hs.Vm / (2.0 * r.nh * r.nr)
@@ -313,8 +314,18 @@ class _Strategy:
                 x = np.broadcast_to(np.asarray(w, float), gear.shape)
                 base = (hysteresis_gear(self.cvt_up, x / self.wo, gear, 0.0) if self.cvt
                         else hysteresis_gear(self.stock_up, x, gear, 0.0))
+                self.overrun = np.where(mask, False, self.overrun)
                 return np.where(mask, self.optimal_gear(w, base), gear)
-            return np.where(mask, self.optimal_gear(w, gear), gear)
+            g = np.where(mask, self.optimal_gear(w, gear), gear)
+            if self.cvt:                   # the plugin's OptimalOverrun
+                g_ff, _ = self.ff.at(self.now)
+                self.overrun = np.where(mask, (np.asarray(power) <= 0.0) & ~(0 <= g_ff < self.Nt.size),
+                                        self.overrun)
+                if self.overrun.any():
+                    eg = self.efficient_gear(w, gear, np.full(gear.shape, c.w_overrun),
+                                             mask & self.overrun, power)
+                    g = np.where(mask & self.overrun, eg, g)
+            return g
         if not self.cvt:
             if from_rest:
                 return np.where(mask, hysteresis_gear(self.stock_up, np.full(gear.shape, w), gear,
@@ -365,12 +376,22 @@ class _Strategy:
             g = np.where(low, g - 1, g)
         return g
 
+    def optimal_target(self) -> None:
+        """The plugin's OptimalTarget, once a step at :attr:`now` (the CVT's): the engine speed
+        its stroke holds moves toward the schedule's, in the overrun (:meth:`gear`) the overrun
+        speed, at most ool_rate per second."""
+        _, we_ff = self.ff.at(self.now)
+        want = np.where(self.overrun, self.c.w_overrun, we_ff)
+        step = self.c.ool_rate * self.dt
+        self.target = self.target + np.clip(want - self.target, -step, step)
+
     def optimal_alpha(self, w, gear: NDArray[np.int64]) -> Array:
-        """The plugin's OptimalAlpha: the stroke that puts the engine at the schedule's speed
-        (Eq. 26) within [-1, 1], the full stroke at rest; 0 for the stock truck."""
+        """The plugin's OptimalAlpha: the stroke that puts the engine at the speed of
+        :meth:`optimal_target` (Eq. 26) within [-1, 1], the full stroke at rest; 0 for the stock
+        truck."""
         if not self.cvt:
             return np.zeros(gear.shape)
-        _, we_ff = self.ff.at(self.now)
+        we_ff = self.target
         w = np.broadcast_to(np.asarray(w, float), gear.shape)
         ok = (w > 0) & (we_ff > 0)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -594,6 +615,8 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
     for i in range(N):
         if t is not None:
             st.now = float(t[i])
+        if st.ff is not None and st.cvt:
+            st.optimal_target()
         halt = bool(stopping[i])
         vd = v[i] - lag                          # each design's speed and the driver's demand
         wd = vd / R
