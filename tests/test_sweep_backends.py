@@ -181,3 +181,22 @@ def test_a_local_ray_sweep_listens_on_the_loopback_only(four):
     assert all(_loopback(ip) for _, _, ip in seen), [s for s in seen if not _loopback(s[2])]
     assert not any("dashboard" in n for n in names), names
     assert os.environ.get("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER") is None    # left as it was
+
+
+def test_a_process_running_a_librarys_own_threads_starts_its_workers_from_the_fork_server(
+        monkeypatch):
+    """A fork copies the forking thread alone: a library's native threads (rerun-sdk's recording
+    stream runs six of its own, which threading does not count) may hold a lock the copy then
+    waits on or a state it crashes in (a worker forked from a process that had recorded died of
+    SIGSEGV before it was ready). With more threads than this module's imports left, the workers
+    come from the fork server; with none more, and no other Python thread, they are forks."""
+    from hcvt_mj.sweeps import backends
+
+    base = backends.THREADS_AT_IMPORT
+    if base is None:
+        pytest.skip("the OS does not count this process's threads (no /proc/self/task)")
+    monkeypatch.setattr(backends, "native_threads", lambda: base + 6)
+    assert backends.worker_context().get_start_method() in ("forkserver", "spawn")
+    if threading.active_count() == 1:
+        monkeypatch.setattr(backends, "native_threads", lambda: base)
+        assert backends.worker_context().get_start_method() == "fork"

@@ -74,19 +74,39 @@ def worker_cpus(running: int, pin: bool | None = None) -> list[int]:
     return cpus if pin or running >= len(cpus) else []
 
 
+def native_threads() -> int | None:
+    """This process's threads as the OS counts them, a C extension's own included (Linux's
+    /proc/self/task), or None where it cannot say."""
+    try:
+        return len(os.listdir("/proc/self/task"))
+    except OSError:
+        return None
+
+
+# the threads this module's imports leave (numpy's BLAS pool: fork-safe, it re-creates itself
+# in the child); more than these when a worker starts were started since, by a library that may
+# not survive a fork: rerun-sdk's recording stream runs six threads of its own, and a sweep
+# worker forked from a process that had recorded died of SIGSEGV before it was ready
+THREADS_AT_IMPORT = native_threads()
+
+
 def worker_context() -> mp.context.BaseContext:
     """How to start a local worker now, the cheapest safe way:
 
-    * ``fork`` (Linux) while this process runs no thread but its main one: :data:`PRELOAD` is
-      imported here (once), and each worker is a copy of this process, ready at once (a fork
-      with another thread running could copy a lock that thread holds, and the worker hang);
+    * ``fork`` (Linux) while this process runs no thread but its main one and none but those its
+      imports left (:data:`THREADS_AT_IMPORT`): :data:`PRELOAD` is imported here (once), and each
+      worker is a copy of this process, ready at once (a fork with another thread running could
+      copy a lock that thread holds, and the worker hang or crash);
     * else ``forkserver`` (Linux, macOS): a server process imports :data:`PRELOAD` once and
       forks the workers (started by the first call; its imports go on while the caller carries
       on), holding nothing of the caller;
     * else ``spawn``: a fresh interpreter per worker, importing them itself.
     """
     methods = mp.get_all_start_methods()
-    if "fork" in methods and sys.platform.startswith("linux") and threading.active_count() == 1:
+    now = native_threads()
+    quiet = now is None or THREADS_AT_IMPORT is None or now <= THREADS_AT_IMPORT
+    if ("fork" in methods and sys.platform.startswith("linux") and threading.active_count() == 1
+            and quiet):
         for module in PRELOAD:
             __import__(module)
         return mp.get_context("fork")

@@ -60,6 +60,7 @@ them (:class:`Controls`, built from ``hcvt_mj.scenarios.cycle.control`` by ``hcv
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -145,6 +146,14 @@ class Controls:
     fuel_rates: tuple[float, ...] = ()
     fuel_per_joule: float = 0.0
     shift_horizon: float = 0.0
+
+    @functools.cached_property
+    def arrays(self) -> SimpleNamespace:
+        """The tables as numpy arrays, made once (the step loop reads them at every step):
+        ``full_w``, ``full_T``, ``fuel_rates``."""
+        return SimpleNamespace(full_w=np.asarray(self.full_load_speeds, float),
+                               full_T=np.asarray(self.full_load_torques, float),
+                               fuel_rates=np.asarray(self.fuel_rates, float))
 
 
 @dataclass(frozen=True)
@@ -454,7 +463,7 @@ class _Strategy:
         c = self.c
         ws, Ts = c.fuel_speeds, c.fuel_torques
         nw, nT = len(ws), len(Ts)
-        rate = np.asarray(c.fuel_rates, float)
+        rate = c.arrays.fuel_rates
         dw = (ws[nw - 1] - ws[0]) / (nw - 1)
         dT = (Ts[nT - 1] - Ts[0]) / (nT - 1)
         x = (np.asarray(we, float) - ws[0]) / dw
@@ -532,24 +541,22 @@ def stock_gear(c: Controls, nd: float, Nt: Array, w_rated: float, w, gear, T_whe
 def full_load(c: Controls, we) -> Array:
     """The plugin's FullLoad: the table's torque at engine speed ``we``, linear between its
     speeds, held at its end values outside them."""
-    return np.interp(np.asarray(we, float), c.full_load_speeds, c.full_load_torques)
+    return np.interp(we, c.arrays.full_w, c.arrays.full_T)
 
 
 def full_load_speed(c: Controls, T) -> Array:
     """The plugin's FullLoadSpeed: the lowest speed at which the full load reaches ``T`` (the
-    table's first speed at or below its first torque, its last speed if it never does)."""
+    table's first speed at or below its first torque, its last speed if it never does): on the
+    first segment whose end reaches it, as the plugin's loop, elementwise."""
     T = np.asarray(T, float)
-    w, TT = c.full_load_speeds, c.full_load_torques
-    out = np.full(T.shape, w[-1])
-    found = T <= TT[0]
-    out = np.where(found, w[0], out)
-    for i in range(len(w) - 1):          # the first segment whose end reaches T, as the plugin's loop
-        hit = ~found & (TT[i + 1] >= T)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x = w[i] + (w[i + 1] - w[i]) * (T - TT[i]) / (TT[i + 1] - TT[i])
-        out = np.where(hit, x, out)
-        found = found | hit
-    return out
+    w, TT = c.arrays.full_w, c.arrays.full_T
+    flat = T.reshape(-1)
+    hit = TT[None, 1:] >= flat[:, None]                  # (values, segments)
+    i = hit.argmax(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = w[i] + (w[i + 1] - w[i]) * (flat - TT[i]) / (TT[i + 1] - TT[i])
+    out = np.where(flat <= TT[0], w[0], np.where(hit.any(axis=1), x, w[-1]))
+    return out.reshape(T.shape)
 
 
 def launch_speed(c: Controls, T_max: float, idle: float, rolling, demand, w_gearbox) -> Array:
@@ -697,10 +704,11 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
             mode = np.where(locks, DRIVE, mode)
             slips = mode == LAUNCH
             if slips.any():
-                we_l, idle_I, lau_Te[i], lau_clutch[i] = _slipping_engine(
-                    c, slips, we_l, idle_I, we_kin, asked, ceiling, slew, dt / sub, sub, Je, Tm,
-                    T_max, idle, roll)
-                lau_we[i] = np.where(slips, we_l, 0.0)
+                j = np.flatnonzero(slips)
+                x_j, I_j, lau_Te[i, j], lau_clutch[i, j] = _slipping_engine(
+                    c, np.ones(j.size, bool), we_l[j], idle_I[j], we_kin[j], asked[j], ceiling[j],
+                    slew, dt / sub, sub, Je, Tm, T_max, idle, roll[j])
+                we_l[j], idle_I[j], lau_we[i, j] = x_j, I_j, x_j
         mode = np.where((mode == DRIVE) & (we_kin < c.neutral_margin * idle), NEUTRAL, mode)
         # the car: the force the driver asks for, within what the line and the engine can give
         # (locked: the engine's flywheel turns with the car, J we' = J (ratio a / R + w ratio'),
@@ -757,10 +765,14 @@ def _slipping_engine(c: Controls, slips, we, integral, w_gearbox, asked, ceiling
         x = np.where(full_load(c, wl) >= cap, wl, w_gearbox)
         return (np.where(slips, x, we), integral, np.where(slips, np.minimum(cap, full_load(c, x)), 0.0),
                 np.where(slips, cap * (x - w_gearbox), 0.0))
-    for j in range(1, k + 1):
-        cap = np.minimum(asked, ceiling + slew * j * h) if slew < math.inf else asked
-        cap = np.maximum(cap, 0.0)
-        e = launch_speed(c, T_max, idle, rolling, cap, w_gearbox) - x
+    # the clutch's capacity and the launch speed at each period (one call for all k)
+    steps = np.arange(1, k + 1, dtype=float)[:, None]
+    caps = np.maximum(np.minimum(asked, ceiling + slew * steps * h) if slew < math.inf
+                      else np.broadcast_to(asked, (k, x.size)), 0.0)
+    targets = launch_speed(c, T_max, idle, rolling, caps, w_gearbox)
+    for j in range(k):
+        cap = caps[j]
+        e = targets[j] - x
         cmd = cap + c.idle_kp * e + c.idle_ki * (I + e * h)
         hi = full_load(c, x)
         I = np.where(((-Tm < cmd) & (cmd < hi)) | ((cmd >= hi) & (e < 0)) | ((cmd <= -Tm) & (e > 0)),
