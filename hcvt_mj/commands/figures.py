@@ -38,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--transmission", choices=("cvt", "stock"), default="cvt",
                    help="with --cycle: the drive line (default cvt)")
     p.add_argument("--strategy", choices=("paper", "efficient"), default="paper",
-                   help="with --cycle, CVT only: paper (engine held at weo) or efficient (least BSFC)")
+                   help="with --cycle, CVT only: paper (engine held at weo) or efficient (near least fuel)")
     p.add_argument("--config", choices=("paper", "realistic"), default=None,
                    help="the ramp's (or with --cycle the drive's: realistic with gear-mesh losses) "
                         "configuration (default paper; with --sensitivity realistic)")

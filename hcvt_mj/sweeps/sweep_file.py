@@ -54,7 +54,7 @@ STRATEGY: dict[str, tuple[Any, Any]] = {
     "engine_damping_N_m_s_per_rad": (10.0, lambda v: None if _number(v) and v >= 0
                                      else "a number >= 0"),
     "leakage_correction": (True, lambda v: None if isinstance(v, bool) else "true or false"),
-    # the drive cycles' CVT strategy: paper (engine held at weo, Eq. 43) or efficient (least BSFC)
+    # the drive cycles' CVT strategy: paper (engine held at weo, Eq. 43) or efficient (near least fuel)
     "cvt": ("paper", lambda v: None if v in ("paper", "efficient") else "paper or efficient"),
 }
 

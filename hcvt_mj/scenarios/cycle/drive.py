@@ -421,9 +421,10 @@ def _main(argv: list[str] | None) -> int:
                    help="mujoco (this drive) or quasistatic (the twin, docs/twin.md)")
     p.add_argument("--transmission", choices=TRANSMISSIONS, default="cvt")
     p.add_argument("--strategy", choices=STRATEGIES, default="paper",
-                   help="CVT: paper (engine held at weo, Eq. 43) or efficient (least BSFC); either "
-                        "car: optimal (the fuel bound's gears and engine speeds as feed-forward, "
-                        "the bound computed first, docs/optimum.md)")
+                   help="CVT: paper (engine held at weo, Eq. 43) or efficient (the operating line "
+                        "near the least fuel, docs/cycles.md); either car: optimal (the fuel "
+                        "bound's gears and engine speeds as feed-forward, the bound computed "
+                        "first, docs/optimum.md)")
     p.add_argument("--config", choices=CYCLE_CONFIGS, default="paper",
                    help="paper (ideal gears; the CVT's rigid ideal line) or realistic (gear-mesh "
                         "losses; the CVT's line the plugin's lossy one)")

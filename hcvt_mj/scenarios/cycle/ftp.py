@@ -191,7 +191,9 @@ def _parser(prog: str, doc: str):
     p = ArgumentParser(prog=prog, description=doc)
     p.add_argument("--transmission", choices=TRANSMISSIONS, default="cvt")
     p.add_argument("--strategy", choices=STRATEGIES, default="paper",
-                   help="CVT only: paper (engine held at weo, Eq. 43) or efficient (least BSFC)")
+                   help="CVT: paper (engine held at weo, Eq. 43) or efficient (the operating line "
+                        "near the least fuel); either car: optimal (the fuel bound's schedule, "
+                        "docs/optimum.md)")
     p.add_argument("--config", choices=CYCLE_CONFIGS, default="paper",
                    help="paper (ideal parts) or realistic (every loss), as hcvt cycle")
     p.add_argument("--losses", choices=LOSS_SETS, default=None,
