@@ -99,7 +99,7 @@ enum {
   aP1, aCvtNd, aK, aVpVm, aVm, aWo, aWheelTorqueMax, aUpshifts, aShiftBand, aOolSpeeds,
   aOolStep, aOolRate, aWFloor, aPowerTime, aHoldTime, aSpeedBand, aDamping, aKleak, aN2,
   aSlipInRate, aFullSpeeds, aFullTorques, aKickRelease, aKickDelay, aWOverrun, aFuelSpeeds,
-  aFuelTorques, aFuelRates, aFuelPerJoule, aShiftHorizon, aEngineInertia, kNumAttr
+  aFuelTorques, aFuelRates, aFuelPerJoule, aShiftHorizon, aEngineInertia, aOptimalRate, kNumAttr
 };
 static const char* kAttributes[kNumAttr] = {
   "control_dt", "mass", "drag", "rolling", "tire_radius", "gear_ratios", "nd", "max_torque",
@@ -110,7 +110,8 @@ static const char* kAttributes[kNumAttr] = {
   "upshifts", "shift_band", "ool_speeds", "ool_power_step", "ool_rate", "w_floor", "power_time",
   "hold_time", "speed_band", "engine_damping", "Kleak", "n2", "slip_in_rate", "full_load_speeds",
   "full_load_torques", "kickdown_release", "kickdown_delay", "w_overrun", "fuel_speeds",
-  "fuel_torques", "fuel_rates", "fuel_per_joule", "shift_horizon", "engine_inertia"};
+  "fuel_torques", "fuel_rates", "fuel_per_joule", "shift_horizon", "engine_inertia",
+  "optimal_rate"};
 // What each key must be: unit, required, fallback, lower bound, open (>) or closed (>=), upper
 // bound (exclusive); a list's spec bounds each of its numbers. Every key needs its entry here
 // (a key without one is refused: "has no range"). Where a bound comes from the vehicle file's
@@ -233,6 +234,8 @@ static const HcvtKeySpec kSpecs[kNumAttr] = {
   [aShiftHorizon] = {"s", 1, 0.0, 0.0, 0, 1000.0},
   // the engine's flywheel (the vehicle file's 0.01-10 kg m^2, ten times each way)
   [aEngineInertia] = {"kg m^2", 1, 0.0, 1e-3, 0, 100.0},
+  // the optimal CVT's engine speed's rate, as ool_rate
+  [aOptimalRate] = {"rad/s^2", 1, 0.0, 0.0, 1, 1e5},
 };
 
 typedef struct {
@@ -252,6 +255,7 @@ typedef struct {
   mjtNum full_w[kMaxFull], full_T[kMaxFull];   // the full-load curve: speeds (rising), torques
   // CVT
   mjtNum P1, cvt_nd, K, vp_vm, Vm, wo, k, T_wheels_max, shift_band, ool_step, ool_rate, w_floor;
+  mjtNum optimal_rate;           // the optimal CVT's engine speed's rate (rad/s^2)
   mjtNum power_time, hold_time, speed_band, damping, Kleak, n2, slip_in_rate, w_overrun;
   mjtNum fuel_per_joule, shift_horizon, J_engine;
   int nup, nool, nfuel_w, nfuel_T;
@@ -443,6 +447,7 @@ static Cycle* Create(const mjModel* m, int instance) {
     bad |= Scalar(m, instance, aWOverrun, &c->w_overrun);
     bad |= Scalar(m, instance, aFuelPerJoule, &c->fuel_per_joule);
     bad |= Scalar(m, instance, aShiftHorizon, &c->shift_horizon);
+    bad |= Scalar(m, instance, aOptimalRate, &c->optimal_rate);
     bad |= Scalar(m, instance, aEngineInertia, &c->J_engine);
     c->nup = bad ? -1 : List(m, instance, aUpshifts, 1, kMaxGears, c->up_hat);
     c->nool = bad ? -1 : List(m, instance, aOolSpeeds, 1, kMaxOol, c->ool);
@@ -735,14 +740,14 @@ static int OptimalOverrun(const Cycle* c, const mjtNum* s, mjtNum power) {
 }
 
 // the engine speed the optimal CVT's stroke holds (kSTarget), once a period: the schedule's, in
-// the overrun the overrun speed, moving at most ool_rate per second as the efficient target does.
-// The schedule's own speed is ramped at that rate, so it is followed exactly; the rate keeps the
+// the overrun the overrun speed, moving at most optimal_rate per second. The schedule's own
+// speed is ramped at that rate (the feed-forward's), so it is followed exactly; the rate keeps the
 // stroke from jumping between the two speeds as the overrun begins and ends (with the jump the
 // flywheel's J w dratio/dt went through the line: UDDS 2.53 x Pmax with ideal parts, the relief
 // valve with every loss)
 static void OptimalTarget(const Cycle* c, mjtNum* s) {
   mjtNum want = s[kSOverrun] > 0.5 ? c->w_overrun : s[kSFfWe];
-  mjtNum step = c->ool_rate * c->dt, d = want - s[kSTarget];
+  mjtNum step = c->optimal_rate * c->dt, d = want - s[kSTarget];
   s[kSTarget] += d > step ? step : (d < -step ? -step : d);
 }
 

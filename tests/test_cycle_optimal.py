@@ -148,11 +148,11 @@ def test_the_optimal_cvt_overruns_where_no_power_and_no_gear_are_asked():
         assert not over and g == (2 if gear_ff == 2 else top)
 
 
-def test_the_optimal_cvt_s_engine_speed_moves_at_the_efficient_target_s_rate():
-    """The engine speed the stroke holds (OptimalTarget) moves toward the schedule's at OOL_RATE
-    per second, one control period a call, and holds it once there; from the period after the
-    overrun begins, toward the overrun speed at the same rate (no jump of the stroke)."""
-    step = cc.OOL_RATE * cc.CONTROL_DT
+def test_the_optimal_cvt_s_engine_speed_moves_at_its_rate():
+    """The engine speed the stroke holds (OptimalTarget) moves toward the schedule's at
+    OPTIMAL_RATE per second, one control period a call, and holds it once there; from the period
+    after the overrun begins, toward the overrun speed at the same rate (no jump of the stroke)."""
+    step = cc.OPTIMAL_RATE * cc.CONTROL_DT
     p, w, we_ff = Period(), 30.0, 2000.0 * RPM
     x = 0.0                                       # a fresh data's state (not armed)
     for _ in range(int(we_ff / step) + 3):
@@ -254,7 +254,7 @@ def test_the_cvts_optimal_drive_follows_the_bounds_gears_and_burns_no_less_than_
     # longer); with the slip-in's torque ramp after a lock it leaves the band for 0.06 s
     assert r.figures["trace_outside_tolerance_s"] < 2.0
     assert r.figures["fuel_l"] >= b.fuel_l
-    # valid: the engine speed asked ramps (OOL_RATE) and the stroke follows it through a shift,
+    # valid: the engine speed asked ramps (OPTIMAL_RATE) and the stroke follows it through a shift,
     # so no lock after a shift jerks the rigid line past Pmax (it reached 4.4 x Pmax, the tyres
     # 75 % slip on the whole cycle without them)
     assert assess(r, driven_design(DESIGN, "cvt", "paper")).exit_status == 0

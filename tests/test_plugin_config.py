@@ -275,7 +275,8 @@ CYCLE_BOUNDS = {
     "kickdown_delay": (0.0, False, 100.0), "w_overrun": (3.0, False, 21000.0),
     "fuel_speeds": (0.0, False, 21000.0), "fuel_torques": (-1e5, False, 3.4e4),
     "fuel_rates": (0.0, False, 35.0), "fuel_per_joule": (1e-8, False, 2.5e-6),
-    "shift_horizon": (0.0, False, 1000.0), "engine_inertia": (1e-3, False, 100.0)}
+    "shift_horizon": (0.0, False, 1000.0), "engine_inertia": (1e-3, False, 100.0),
+    "optimal_rate": (0.0, True, 1e5)}
 
 
 def _outside(bounds: dict) -> list[tuple[str, str, str]]:

@@ -226,6 +226,7 @@ def test_the_settings_are_the_plugins():
     for key, value in (("slip_lock", c.slip_lock), ("neutral_margin", c.neutral_margin),
                        ("preview", c.preview), ("hold_time", c.hold_time),
                        ("speed_band", c.speed_band), ("ool_rate", c.ool_rate),
+                       ("optimal_rate", c.optimal_rate),
                        ("w_floor", c.w_floor), ("shift_band", c.shift_band),
                        ("downshift_band", c.downshift_band), ("driver_ki", c.driver_ki),
                        ("kickdown_release", c.kickdown_release),

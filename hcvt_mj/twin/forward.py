@@ -146,6 +146,7 @@ class Controls:
     fuel_rates: tuple[float, ...] = ()
     fuel_per_joule: float = 0.0
     shift_horizon: float = 0.0
+    optimal_rate: float = math.inf
 
     @functools.cached_property
     def arrays(self) -> SimpleNamespace:
@@ -388,10 +389,10 @@ class _Strategy:
     def optimal_target(self) -> None:
         """The plugin's OptimalTarget, once a step at :attr:`now` (the CVT's): the engine speed
         its stroke holds moves toward the schedule's, in the overrun (:meth:`gear`) the overrun
-        speed, at most ool_rate per second."""
+        speed, at most optimal_rate per second."""
         _, we_ff = self.ff.at(self.now)
         want = np.where(self.overrun, self.c.w_overrun, we_ff)
-        step = self.c.ool_rate * self.dt
+        step = self.c.optimal_rate * self.dt
         self.target = self.target + np.clip(want - self.target, -step, step)
 
     def optimal_alpha(self, w, gear: NDArray[np.int64]) -> Array:

@@ -137,6 +137,15 @@ P_MARGIN = 0.95            # the CVT's torque cap at this x Pmax: room for the w
 # 150, -0.76 % at 100, -0.93 % at 75, -1.03 % at 40; tests/test_cycle.py), which is not
 # understood; so 150 stays until it is (300: the paper drive outside validity)
 OOL_RATE = 150.0
+# rad/s per s: the optimal CVT's engine speed (the feed-forward's ramp and the stroke's speed,
+# OptimalTarget) moves at most this fast. The bound changes its speed once a second and spreads
+# the flywheel's energy over it; followed faster the car's flywheel took more than the bound
+# charged, slower it leaves the bound's second-to-second swings (its pulsing) that the car pays
+# more for than it gets (`hcvt cycle udds|hwfet --strategy optimal [--config realistic]`, over
+# the bound: at 150 UDDS +5.52 / +4.02 %, HWFET +1.34 / +0.62 %; at 60 +5.06 / +3.55 %, +1.09 /
+# +0.56 %; at 40 +5.14 / +3.59 %, +0.97 / +0.51 %, paper / realistic config, every drive valid;
+# the twin at 25: HWFET +0.90 / +0.56 %, UDDS +5.09 / +4.45 %, worse)
+OPTIMAL_RATE = 40.0
 W_FLOOR = 1100.0 * RPM     # rad/s, the lowest target speed
 # s, low-pass of a falling power the driver asks for; a rising one is taken at once. With the
 # rise low-passed too, the target lagged each launch's demand: the gear went up into 2nd at 1100
@@ -385,7 +394,8 @@ def plugin_config(design: Design, transmission: str, losses=None) -> dict[str, s
             "wheel_torque_max": 2.0 * P_MARGIN * hs.Pmax * r.nd * hs.Vm / (2.0 * r.nh * r.nr),
             "upshifts": list(UPSHIFTS), "shift_band": SHIFT_BAND,
             "ool_speeds": list(operating_line(e)), "ool_power_step": OOL_POWER_STEP,
-            "ool_rate": OOL_RATE, "w_floor": W_FLOOR, "power_time": POWER_TIME,
+            "ool_rate": OOL_RATE, "optimal_rate": OPTIMAL_RATE, "w_floor": W_FLOOR,
+            "power_time": POWER_TIME,
             "hold_time": HOLD_TIME, "speed_band": SPEED_BAND, "engine_damping": ENGINE_DAMPING,
             "Kleak": leakage_coefficient(hs.Vp, hs.Vm, losses) if losses is not None else 0.0,
             "n2": r.n2, "slip_in_rate": SLIP_IN_RATE, "w_overrun": overrun_speed(e),

@@ -187,8 +187,9 @@ def optimal_feedforward(cycle: Cycle, design: Design, transmission: str, config:
     f = fuel_bound(cycle, design, transmission, config, lock_speed=lock_speed, shift_cost=shift_cost)
     # a gear's spell between two of another shorter than the efficient strategy's hold (HOLD_TIME)
     # is not asked for (hcvt_mj.bound.feedforward: gear hunting); the engine speed asked moves
-    # no faster than the efficient strategy's target (OOL_RATE, whose drives stay within Pmax)
-    return of_bound(f, design.engine.idle_speed, cc.HOLD_TIME, cc.OOL_RATE), b, f
+    # no faster than OPTIMAL_RATE (its drives stay within Pmax; the stroke's engine speed moves
+    # at the same rate, the plugin's OptimalTarget)
+    return of_bound(f, design.engine.idle_speed, cc.HOLD_TIME, cc.OPTIMAL_RATE), b, f
 
 
 def optimal_first(strategy: str, cycle: Cycle, design: Design, transmission: str, config: str):

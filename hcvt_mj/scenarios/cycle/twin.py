@@ -48,7 +48,8 @@ def controls(design: Design, upshift_mps: tuple[float, ...] | None = None) -> Co
         w_overrun=cc.overrun_speed(e), shift_slip_in=cc.SHIFT_SLIP_IN,
         shift_timeout=cc.SHIFT_TIMEOUT, sync_time=cc.SYNC_TIME, slip_in_rate=cc.SLIP_IN_RATE,
         fuel_speeds=fuel_w, fuel_torques=fuel_T, fuel_rates=fuel_r,
-        fuel_per_joule=cc.fuel_per_joule(e), shift_horizon=cc.SHIFT_HORIZON)
+        fuel_per_joule=cc.fuel_per_joule(e), shift_horizon=cc.SHIFT_HORIZON,
+        optimal_rate=cc.OPTIMAL_RATE)
 
 
 def run_twin(cycle, designs, transmission: str = "cvt", strategy: str = "paper",
