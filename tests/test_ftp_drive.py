@@ -116,3 +116,20 @@ def test_a_diverged_drive_is_status_2_and_names_the_drive(tmp_path, monkeypatch,
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and "the cold drive (ftp75 cold start (bags 1-2))" in err
     assert json.loads(out.read_text())["verdict"]["verdict"] == "diverged"
+
+
+def test_the_optimal_strategy_drives_each_ftp_drive_on_its_own_bound():
+    """`hcvt cycle ftp75 --strategy optimal`: each drive of the FTP (the cold start's bags 1-2,
+    the hot start's bag 3) computes the fuel bound of its own schedule and follows it; on the
+    short FTP the CVT's two drives are valid and neither burns less than its bound (the bound
+    dominates: it sees the whole schedule ahead, the car does not)."""
+    from hcvt_mj.bound.optimum import fuel_bound
+
+    design = ranger()
+    schedules = ftp.ftp75_schedules(load_cycle("udds").segment(0.0, 140.0), TRANSIENT, None)
+    jobs = runner.jobs_for(design, "cvt", "optimal", "paper", None, None, (), schedules)
+    results, _ = runner.run_jobs(jobs, processes=2)
+    for job in jobs:
+        r = results[job["name"]]
+        assert r["exit_status"] == 0, (job["name"], r["verdict_lines"])
+        assert r["figures"]["fuel_l"] >= fuel_bound(job["cycle"], design, "cvt", "paper").fuel_l
