@@ -586,7 +586,7 @@ def _slip(x0, w_gearbox, asked, steps: int = 1):
     out = []
     for _ in range(steps):
         x, integral, Te, _clutch = _slipping_engine(
-            c, np.ones(n, bool), x, integral, np.asarray(w_gearbox, float), np.asarray(asked, float),
+            c, x, integral, np.asarray(w_gearbox, float), np.asarray(asked, float),
             np.zeros(n), np.inf, c.control_dt, 10, e.inertia, Tm, e.max_torque, e.idle_speed,
             np.zeros(n, bool))
         out.append((x.copy(), Te.copy()))

@@ -74,7 +74,7 @@ from hcvt_mj.paper.fuel import FuelModel
 from hcvt_mj.paper.losses import lossy_shafts_from_wheel
 from hcvt_mj.paper.params import Design, Hydrostat, Ratios
 from hcvt_mj.quasistatic.demand import effective_mass, road_force, wheel_demand
-from hcvt_mj.quasistatic.driveline import RATIO_SET, config_losses, stock_points
+from hcvt_mj.quasistatic.driveline import RATIO_SET, config_losses, line_torque_limit, stock_points
 
 Array = NDArray[np.float64]
 STRATEGIES = ("manual", "paper", "efficient", "optimal")   # the stock truck's; the CVT's two;
@@ -289,7 +289,7 @@ class _Strategy:
         self.overrun = np.zeros(n, bool)                  # the optimal CVT's overrun (gear())
         # the efficient gear choice's shift cost: the line's cap on the tyre torque (the
         # plugin's wheel_torque_max, both wheels), the flywheel, the motoring torque
-        self.T_wheels_max = 2.0 * c.p_margin * hs.Pmax * r.nd * hs.Vm / (2.0 * r.nh * r.nr)
+        self.T_wheels_max = 2.0 * c.p_margin * line_torque_limit(r, hs)
         e = ds.base.engine
         self.Je, self.T_mot = e.inertia, e.motoring_mep * e.displacement / (4.0 * math.pi)
 
@@ -697,7 +697,6 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
             # ratio, within the clutch's largest capacity; the CVT's slewed from the last capacity
             asked = np.minimum(np.minimum(Fd, cap) * R / ratio, c.clutch_launch_max * T_max)
             demand = np.minimum(asked, ceiling + slew * dt) if slew < math.inf else asked
-            w_launch = launch_speed(c, T_max, idle, roll, demand, we_kin)
             # the plugin's SlipInLocks: the engine down to the gearbox side's speed (or the
             # gearbox side up to the engine's), the gearbox side above the neutral margin
             locks = (lau & (Fd > 0) & (we_l - we_kin < lock_slip)
@@ -707,8 +706,8 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
             if slips.any():
                 j = np.flatnonzero(slips)
                 x_j, I_j, lau_Te[i, j], lau_clutch[i, j] = _slipping_engine(
-                    c, np.ones(j.size, bool), we_l[j], idle_I[j], we_kin[j], asked[j], ceiling[j],
-                    slew, dt / sub, sub, Je, Tm, T_max, idle, roll[j])
+                    c, we_l[j], idle_I[j], we_kin[j], asked[j], ceiling[j], slew, dt / sub, sub,
+                    Je, Tm, T_max, idle, roll[j])
                 we_l[j], idle_I[j], lau_we[i, j] = x_j, I_j, x_j
         mode = np.where((mode == DRIVE) & (we_kin < c.neutral_margin * idle), NEUTRAL, mode)
         # the car: the force the driver asks for, within what the line and the engine can give
@@ -746,7 +745,7 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
     return states, gears, alphas, rolls, lags, gap_we, gap_Te, lau_we, lau_Te, lau_clutch
 
 
-def _slipping_engine(c: Controls, slips, we, integral, w_gearbox, asked, ceiling, slew: float,
+def _slipping_engine(c: Controls, we, integral, w_gearbox, asked, ceiling, slew: float,
                      h: float, k: int, Je: float, Tm: float, T_max: float, idle: float, rolling):
     """The engine over one step while the clutch slips (the plugin's kLaunch, at each of the
     ``k`` controller periods of ``h`` s): the clutch passes its capacity, the demand ``asked``
@@ -755,8 +754,8 @@ def _slipping_engine(c: Controls, slips, we, integral, w_gearbox, asked, ceiling
     the launch speed with the capacity as its feed-forward, within [-Tm, the full load]; the
     engine's flywheel takes the difference, J dwe/dt = Te - capacity, so where the full load is
     below the capacity the engine sags toward the gearbox side's speed ``w_gearbox``, which it
-    does not pass (the lock). Returns the engine's speed and integral at the step's end (where
-    ``slips``), its mean torque and the clutch's mean slip power, W."""
+    does not pass (the lock). Elementwise over the slipping designs: returns the engine's speed
+    and integral at the step's end, its mean torque and the clutch's mean slip power, W."""
     x, I = we.copy(), integral.copy()
     Te_sum, clutch_sum = np.zeros_like(x), np.zeros_like(x)
     if Je <= 0.0:          # no flywheel: at the launch speed where its full load gives the
@@ -764,8 +763,7 @@ def _slipping_engine(c: Controls, slips, we, integral, w_gearbox, asked, ceiling
         cap = np.maximum(np.minimum(asked, ceiling + slew * k * h) if slew < math.inf else asked, 0.0)
         wl = launch_speed(c, T_max, idle, rolling, cap, w_gearbox)
         x = np.where(full_load(c, wl) >= cap, wl, w_gearbox)
-        return (np.where(slips, x, we), integral, np.where(slips, np.minimum(cap, full_load(c, x)), 0.0),
-                np.where(slips, cap * (x - w_gearbox), 0.0))
+        return x, I, np.minimum(cap, full_load(c, x)), cap * (x - w_gearbox)
     # the clutch's capacity and the launch speed at each period (one call for all k)
     steps = np.arange(1, k + 1, dtype=float)[:, None]
     caps = np.maximum(np.minimum(asked, ceiling + slew * steps * h) if slew < math.inf
@@ -782,8 +780,7 @@ def _slipping_engine(c: Controls, slips, we, integral, w_gearbox, asked, ceiling
         x = np.maximum(x + (Te - cap) * h / Je, w_gearbox)
         Te_sum += Te
         clutch_sum += cap * (x - w_gearbox)
-    return (np.where(slips, x, we), np.where(slips, I, integral),
-            np.where(slips, Te_sum / k, 0.0), np.where(slips, clutch_sum / k, 0.0))
+    return x, I, Te_sum / k, clutch_sum / k
 
 
 def driver_mass(m_eff, Je, R, locked, ratio):

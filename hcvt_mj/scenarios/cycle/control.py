@@ -40,6 +40,7 @@ import math
 from hcvt_mj.model.clutch import FRONT_BRAKE_SHARE
 from hcvt_mj.paper.params import Design
 from hcvt_mj.paper.ramp_study import UPSHIFTS
+from hcvt_mj.quasistatic.driveline import line_torque_limit
 
 PREVIEW = 0.6              # s, the driver looks this far ahead on the schedule
 DRIVER_KI = 0.5            # 1/s^2, integral of the speed error per unit mass
@@ -326,7 +327,7 @@ def fuel_per_joule(engine) -> float:
 
     from hcvt_mj.paper.fuel import FuelModel
 
-    w = np.linspace(engine.idle_speed, engine.max_power_speed, FUEL_GRID[0])
+    w = np.asarray(fuel_grid(engine)[0])                  # the fuel table's speeds
     eta = float(np.min(FuelModel(engine).marginal_efficiency(w)))
     return 1.0 / (eta * engine.fuel_lhv)
 
@@ -391,7 +392,7 @@ def plugin_config(design: Design, transmission: str, losses=None) -> dict[str, s
             "wo": design.nominal.wo,
             # the line carries the tyre torque at P = 2 nh nr T / (nd Vm) whatever alpha (Eq. 30):
             # the driver's torque is capped where that reaches P_MARGIN Pmax (both driven wheels)
-            "wheel_torque_max": 2.0 * P_MARGIN * hs.Pmax * r.nd * hs.Vm / (2.0 * r.nh * r.nr),
+            "wheel_torque_max": 2.0 * P_MARGIN * float(line_torque_limit(r, hs)),
             "upshifts": list(UPSHIFTS), "shift_band": SHIFT_BAND,
             "ool_speeds": list(operating_line(e)), "ool_power_step": OOL_POWER_STEP,
             "ool_rate": OOL_RATE, "optimal_rate": OPTIMAL_RATE, "w_floor": W_FLOOR,
