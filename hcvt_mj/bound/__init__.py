@@ -7,6 +7,8 @@ Numpy only (never mujoco); stands on :mod:`hcvt_mj.quasistatic`.
   :func:`~hcvt_mj.bound.optimum.fuel_bound`;
 * :mod:`~hcvt_mj.bound.feedforward`: the bound's schedule as the gear and engine speed the forward
   cars' ``optimal`` strategy follows.
+* :mod:`~hcvt_mj.bound.gap`: a forward drive's fuel against its bound's, split by the trace's
+  phase, the bound's mode and the drive's braking (``python -m validation.gap``).
 
 docs/optimum.md describes the method and what the bound leaves out.
 """
