@@ -38,6 +38,17 @@ def test_the_bound_against_itself_differs_nowhere(bound) -> None:
             assert abs(p.diff_g) < 1e-9, p
         assert parts[-1].forward_g == pytest.approx(bound.fuel_kg * 1e3, rel=1e-12)
         assert sum(p.forward_g for p in parts[:-1]) == pytest.approx(parts[-1].forward_g, rel=1e-12)
+    work = by_phase(CYCLE, t, rate, bound, bound.Te * bound.we)
+    for p in work:
+        assert p.forward_kj == pytest.approx(p.reference_kj, rel=1e-12, abs=1e-9), p
+    # the engine's positive work over the whole segment: the bound's torque times speed
+    assert work[-1].forward_kj == pytest.approx(
+        float(np.sum(np.maximum(bound.Te, 0.0) * bound.we * bound.demand.h)) / 1e3, rel=1e-12)
+    # 10 kW more for the second 25-26 s (an acceleration): 10 kJ there and nowhere else
+    power = bound.Te * bound.we + np.where((t >= 25.0) & (t < 26.0), 1e4, 0.0)
+    more = {p.name: p.forward_kj - p.reference_kj for p in by_phase(CYCLE, t, rate, bound, power)}
+    assert more["accel"] == pytest.approx(10.0, rel=1e-9)
+    assert abs(more["stop"]) + abs(more["cruise"]) + abs(more["decel"]) < 1e-9
 
 
 # seconds of UDDS's schedule and their phases as its speeds say: 5-6 s at a standstill; 25-26 s
@@ -91,3 +102,23 @@ def test_the_command_refuses_another_cars_strategy(capsys) -> None:
         main(["udds", "--transmission", "stock", "--strategy", "efficient"])
     assert e.value.code == 2
     assert "not the stock car's" in capsys.readouterr().err
+
+
+def test_the_states_add_up_to_each_phase_and_hold_their_own_fuel(bound) -> None:
+    from hcvt_mj.bound.gap import by_state
+    t, rate = _as_samples(bound)
+    names = ("a", "b", "c", "d")
+    state = bound.mode.copy()                  # any labelling of the steps
+    pushing = bound.Te > 0.0
+    extra = rate.copy()
+    k = np.flatnonzero((t >= 37.0) & (t < 38.0))        # a second of deceleration (above)
+    state[k], pushing[k] = 1, True
+    extra[k] += 2.5e-3                                  # 2.5 g in state b, pushing
+    split = by_state(CYCLE, t, extra, state, names, pushing)
+    phases = {p.name: p.forward_g for p in by_phase(CYCLE, t, extra, bound)}
+    for p, states in split.items():
+        assert sum(g for _, g, _ in states.values()) == pytest.approx(phases[p], rel=1e-12), p
+        assert all(0.0 <= gp <= g + 1e-12 for _, g, gp in states.values()), p
+    plain = by_state(CYCLE, t, rate, state, names, pushing)
+    assert split["decel"]["b"][1] - plain["decel"]["b"][1] == pytest.approx(2.5, rel=1e-9)
+    assert split["decel"]["b"][2] - plain["decel"]["b"][2] == pytest.approx(2.5, rel=1e-9)

@@ -5,7 +5,7 @@ twin) and computes its bound and the followable schedule the ``optimal`` strateg
 (``hcvt cycle optimum``, docs/optimum.md); prints the forward drive's fuel against each, split
 by the trace's phase (one-second windows: stop, accel, cruise, decel) and by the bound's mode
 (stop, neutral, slip, locked), and the forward drive's braking in gear by the engine's torque
-(:mod:`hcvt_mj.bound.gap`). The parts add up to the whole difference. docs/optimum.md quotes
+and its own fuel by its powertrain state in each phase (:mod:`hcvt_mj.bound.gap`). The parts add up to the whole difference. docs/optimum.md quotes
 these figures ("What the gap means").
 """
 
@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from hcvt_mj.bound.gap import braking, by_mode, by_phase, table
+from hcvt_mj.bound.gap import braking, by_mode, by_phase, by_state, state_table, table
 
 STRATEGIES = ("optimal", "efficient", "paper", "manual")
 OWN = {"cvt": ("optimal", "efficient", "paper"), "stock": ("optimal", "manual")}
@@ -22,7 +22,7 @@ OWN = {"cvt": ("optimal", "efficient", "paper"), "stock": ("optimal", "manual")}
 
 def drive(cycle, transmission: str, strategy: str, config: str, model: str, ff):
     """The forward drive's samples: (t s, fuel rate kg/s, clutch locked, driver slowing, engine
-    torque N m, engine speed rad/s) and its fuel (kg)."""
+    torque N m, engine speed rad/s, powertrain state, driver pushing) and its fuel (kg)."""
     import numpy as np
 
     from hcvt_mj.paper.params import default_design
@@ -36,7 +36,7 @@ def drive(cycle, transmission: str, strategy: str, config: str, model: str, ff):
                      feedforward=ff if strategy == "optimal" else None)
         s = {k: v[:, 0] for k, v in r.series.items()}
         return (s["t"] - 0.5 * DT, s["rate"], s["state"] == DRIVE, s["T"] < 0.0, s["Te"], s["we"],
-                float(r.fuel_kg[0]))
+                s["state"].astype(int), s["T"] > 0.0, float(r.fuel_kg[0]))
     from hcvt_mj.scenarios.cycle.control import STATES
     from hcvt_mj.scenarios.cycle.drive import run_cycle
 
@@ -46,7 +46,7 @@ def drive(cycle, transmission: str, strategy: str, config: str, model: str, ff):
     t = c["t"]
     fuel = float(np.sum(r.fuel_rate[:-1] * np.diff(t)))
     return (t, r.fuel_rate, c["state"] == STATES.index("drive"), c["F"] < 0.0, c["Te"], c["we"],
-            fuel)
+            np.rint(c["state"]).astype(int), c["F"] > 0.0, fuel)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -74,20 +74,24 @@ def main(argv: list[str] | None = None) -> int:
     ff, bound, schedule = optimal_feedforward(cycle, design, args.transmission, args.config)
     print(f"  bound {bound.fuel_kg * 1e3:.1f} g, followable schedule {schedule.fuel_kg * 1e3:.1f} g; "
           "the forward drive ...", flush=True)
-    t, rate, locked, slowing, Te, we, fuel = drive(cycle, args.transmission, strategy, args.config,
+    t, rate, locked, slowing, Te, we, state, pushing, fuel = drive(cycle, args.transmission, strategy, args.config,
                                                    args.model, ff)
     print(f"  forward {fuel * 1e3:.1f} g: {fuel / bound.fuel_kg - 1:+.2%} over the bound, "
           f"{fuel / schedule.fuel_kg - 1:+.2%} over the followable schedule", "", sep="\n")
     lines = []
     for name, ref in (("bound", bound), ("schedule", schedule)):
-        lines += table(f"By the trace's phase, against the {name}:", by_phase(cycle, t, rate, ref),
-                       "forward", name)
+        lines += table(f"By the trace's phase, against the {name} (fuel, and the engine's positive "
+                       "work):", by_phase(cycle, t, rate, ref, Te * we), "forward", name)
         lines += table(f"By the {name}'s mode:", by_mode(t, rate, ref), "forward", name)
     f = FuelModel(design.engine)
     lines += table("The forward drive braking in gear (the clutch locked, the driver slowing), by "
                    "the engine's torque; beside it, idling declutched over the same time:",
                    braking(t, rate, locked, slowing, Te, we, f.motoring_torque,
                            design.engine.fuel_cut_speed, f.idle_rate()), "forward", "idling")
+    from hcvt_mj.scenarios.cycle.control import STATES
+    lines += state_table("The forward drive's own fuel by its powertrain state in each phase (s, g; "
+                         "in brackets the g where the driver asks for a positive force):",
+                         by_state(cycle, t, rate, state, STATES, pushing))
     print("\n".join(lines))
     return 0
 

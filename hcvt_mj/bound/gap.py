@@ -12,7 +12,9 @@ that the difference of their fuels falls into parts that add up to the whole:
 * the forward drive's **braking** where its clutch is locked and the driver asks to slow
   (:func:`braking`): at part throttle between the motoring torque and zero (what a fuel cut
   cannot give, it burns), at the motoring torque below the fuel-cut speed (no cut there), at a
-  positive torque (the flywheel's spin-up through a ratio change, the driver's lag).
+  positive torque (the flywheel's spin-up through a ratio change, the driver's lag);
+* the forward drive's own fuel by its powertrain state in each phase (:func:`by_state`), with the
+  part where the driver asks for a positive force.
 
 The windows are the cycle's, not the drive's: a drive that lags its trace burns its launch's fuel
 partly in the trace's stop window before it (the driver's preview). Numpy only.
@@ -39,12 +41,15 @@ WINDOW = 1.0         # s: the windows (the EPA schedules' own resolution)
 @dataclass(frozen=True)
 class Part:
     """One part of the split: its name, its seconds (the windows' or the bound's steps'), the
-    forward drive's fuel and the reference's (g), and their difference."""
+    forward drive's fuel and the reference's (g), and their difference; where given, the engine's
+    positive work in the part, the forward drive's and the reference's (kJ; NaN elsewhere)."""
 
     name: str
     seconds: float
     forward_g: float
     reference_g: float
+    forward_kj: float = float("nan")
+    reference_kj: float = float("nan")
 
     @property
     def diff_g(self) -> float:
@@ -63,10 +68,10 @@ def _windows(cycle: Cycle) -> tuple[Array, NDArray[np.str_]]:
                             ["stop", "accel", "decel"], "cruise")
 
 
-def _grams(t: Array, h: Array, rate: Array, edges: Array) -> Array:
-    """g in each interval of ``edges`` of a rate (kg/s) held over steps of length ``h`` centred at
-    ``t``: each step's fuel in the interval holding its centre."""
-    return np.histogram(t, edges, weights=rate * h * 1e3)[0]
+def _sums(t: Array, h: Array, rate: Array, edges: Array) -> Array:
+    """The integral in each interval of ``edges`` of a rate held over steps of length ``h``
+    centred at ``t``: each step's amount in the interval holding its centre."""
+    return np.histogram(t, edges, weights=rate * h)[0]
 
 
 def _steps(t: ArrayLike, rate: ArrayLike) -> tuple[Array, Array, Array]:
@@ -81,18 +86,26 @@ def _steps(t: ArrayLike, rate: ArrayLike) -> tuple[Array, Array, Array]:
     return t + 0.5 * h, h, rate
 
 
-def by_phase(cycle: Cycle, t: ArrayLike, rate: ArrayLike, reference: Bound) -> list[Part]:
+def by_phase(cycle: Cycle, t: ArrayLike, rate: ArrayLike, reference: Bound,
+             power: ArrayLike | None = None) -> list[Part]:
     """The forward drive's fuel (``rate`` kg/s from sample time ``t`` s to the next) against
     ``reference``'s (a bound or a schedule of the same cycle) by the trace's phase
-    (module docstring), then ``all``."""
+    (module docstring), then ``all``; with the forward engine's ``power`` (W, Te we at each
+    sample) the engine's positive work too, the forward drive's and the reference's. A drive
+    that lags its trace does part of a phase's work in the next window: the work shows it."""
     mid, h, rate = _steps(t, rate)
     edges, phase = _windows(cycle)
-    fw = _grams(mid, h, rate, edges)
+    fw = 1e3 * _sums(mid, h, rate, edges)
     d = reference.demand
-    ref = _grams(d.t, d.h, reference.rate, edges)
-    out = [Part(p, float(np.sum(phase == p) * WINDOW), float(fw[phase == p].sum()),
-                float(ref[phase == p].sum())) for p in PHASES]
-    return out + [Part("all", float(cycle.duration), float(fw.sum()), float(ref.sum()))]
+    ref = 1e3 * _sums(d.t, d.h, reference.rate, edges)
+    nan = np.full(phase.size, np.nan)
+    fw_kj, ref_kj = nan, nan
+    if power is not None:
+        fw_kj = 1e-3 * _sums(mid, h, np.maximum(np.asarray(power, float), 0.0), edges)
+        ref_kj = 1e-3 * _sums(d.t, d.h, np.maximum(reference.Te, 0.0) * reference.we, edges)
+    parts = [(p, phase == p) for p in PHASES] + [("all", np.ones(phase.size, bool))]
+    return [Part(p, float(np.sum(np.diff(edges)[m])), float(fw[m].sum()), float(ref[m].sum()),
+                 float(fw_kj[m].sum()), float(ref_kj[m].sum())) for p, m in parts]
 
 
 def by_mode(t: ArrayLike, rate: ArrayLike, reference: Bound) -> list[Part]:
@@ -101,7 +114,7 @@ def by_mode(t: ArrayLike, rate: ArrayLike, reference: Bound) -> list[Part]:
     mid, h, rate = _steps(t, rate)
     d = reference.demand
     edges = np.r_[d.t - 0.5 * d.h, d.t[-1] + 0.5 * d.h[-1]]
-    fw = _grams(mid, h, rate, edges)
+    fw = 1e3 * _sums(mid, h, rate, edges)
     ref = reference.rate * d.h * 1e3
     out = [Part(m, float(d.h[reference.mode == i].sum()), float(fw[reference.mode == i].sum()),
                 float(ref[reference.mode == i].sum())) for i, m in enumerate(MODES)]
@@ -134,10 +147,44 @@ def braking(t: ArrayLike, rate: ArrayLike, locked: ArrayLike, slowing: ArrayLike
             for k, m in parts.items()]
 
 
+def by_state(cycle: Cycle, t: ArrayLike, rate: ArrayLike, state: ArrayLike, names: tuple[str, ...],
+             pushing: ArrayLike) -> dict[str, dict[str, tuple[float, float, float]]]:
+    """The forward drive's own fuel by its powertrain state (``state`` an index into ``names``)
+    in each of the trace's phases: {phase: {state: (s, g, g where ``pushing``, the driver asking
+    for a positive force)}}, each phase's states adding up to its fuel in :func:`by_phase`."""
+    mid, h, rate = _steps(t, rate)
+    state, pushing = np.asarray(state), np.asarray(pushing, bool)
+    edges, phase = _windows(cycle)
+    inside = (mid >= edges[0]) & (mid <= edges[-1])
+    w = np.clip(np.searchsorted(edges, mid, side="right") - 1, 0, phase.size - 1)
+    g = rate * h * 1e3
+    out: dict[str, dict[str, tuple[float, float, float]]] = {}
+    for p in PHASES:
+        m = inside & (phase[w] == p)
+        out[p] = {n: (float(h[m & (state == i)].sum()), float(g[m & (state == i)].sum()),
+                      float(g[m & (state == i) & pushing].sum())) for i, n in enumerate(names)}
+    return out
+
+
+def state_table(title: str, split: dict[str, dict[str, tuple[float, float, float]]]) -> list[str]:
+    """A markdown table of :func:`by_state`: a row per state, per phase its s, g and g pushing."""
+    phases = list(split)
+    states = list(split[phases[0]])
+    out = [title, "", "| state | " + " | ".join(f"{p}: s, g (pushing g)" for p in phases) + " |",
+           "|---|" + "---:|" * len(phases)]
+    out += [f"| {n} | " + " | ".join(f"{split[p][n][0]:.1f}, {split[p][n][1]:.1f} ({split[p][n][2]:.1f})"
+                                      for p in phases) + " |" for n in states]
+    return out + [""]
+
+
 def table(title: str, parts: list[Part], forward: str, reference: str) -> list[str]:
-    """A markdown table of the parts: seconds, the two fuels and their difference (g)."""
-    out = [f"{title}", "", f"| part | s | {forward} g | {reference} g | difference g |",
-           "|---|---:|---:|---:|---:|"]
+    """A markdown table of the parts: seconds, the two fuels and their difference (g), and the
+    engine's positive work (kJ) where the parts have it."""
+    work = all(np.isfinite(p.forward_kj) for p in parts)
+    extra = f" {forward} kJ | {reference} kJ |" if work else ""
+    out = [f"{title}", "", f"| part | s | {forward} g | {reference} g | difference g |{extra}",
+           "|---|---:|---:|---:|---:|" + ("---:|---:|" if work else "")]
     out += [f"| {p.name} | {p.seconds:.1f} | {p.forward_g:.1f} | {p.reference_g:.1f} | "
-            f"{p.diff_g:+.1f} |" for p in parts]
+            f"{p.diff_g:+.1f} |" + (f" {p.forward_kj:.0f} | {p.reference_kj:.0f} |" if work else "")
+            for p in parts]
     return out + [""]
