@@ -11,7 +11,8 @@
 //               downshift a band below, a kick-down past the gear's full load); the CVT's "paper" strategy (Eq. 44 gears, Eq. 43 alpha:
 //               the engine held at wo's speed); its "efficient" one (the engine at the speed of
 //               least fuel for the power asked for: the optimal operating line, tabulated in
-//               "ool_speeds", with a speed band, a hold against hunting and a shift only where
+//               "ool_speeds" (one row, or one per wheel speed of "ool_wheel_speeds": the line
+//               with the transmission's own losses), with a speed band, a hold against hunting and a shift only where
 //               the fuel it saves over "shift_horizon" is more than its cost, on the fuel
 //               model's rates sampled in "fuel_rates"); either car's
 //               "optimal" one (the fuel bound's gear and engine speed, written per period into
@@ -77,7 +78,7 @@
 
 static const char kPluginName[] = "hcvt.cycle_control";
 
-enum { kMaxGears = 8, kMaxOol = 512, kMaxFull = 64, kMaxFuelAxis = 256, kMaxFuel = 8192,
+enum { kMaxGears = 8, kMaxOol = 32768, kMaxOolWheel = 64, kMaxFull = 64, kMaxFuelAxis = 256, kMaxFuel = 8192,
        kRow = 34 };
 enum { kStop, kLaunch, kDrive, kShift, kNeutral };              // hcvt_mj.scenarios.cycle.control.STATES
 enum { kInVref, kInVahead, kInStopping, kInArmed, kInStrategy, kInUpshift };
@@ -99,7 +100,8 @@ enum {
   aP1, aCvtNd, aK, aVpVm, aVm, aWo, aWheelTorqueMax, aUpshifts, aShiftBand, aOolSpeeds,
   aOolStep, aOolRate, aWFloor, aPowerTime, aHoldTime, aSpeedBand, aDamping, aKleak, aN2,
   aSlipInRate, aFullSpeeds, aFullTorques, aKickRelease, aKickDelay, aWOverrun, aFuelSpeeds,
-  aFuelTorques, aFuelRates, aFuelPerJoule, aShiftHorizon, aEngineInertia, aOptimalRate, kNumAttr
+  aFuelTorques, aFuelRates, aFuelPerJoule, aShiftHorizon, aEngineInertia, aOptimalRate, aOolWheel,
+  kNumAttr
 };
 static const char* kAttributes[kNumAttr] = {
   "control_dt", "mass", "drag", "rolling", "tire_radius", "gear_ratios", "nd", "max_torque",
@@ -111,7 +113,7 @@ static const char* kAttributes[kNumAttr] = {
   "hold_time", "speed_band", "engine_damping", "Kleak", "n2", "slip_in_rate", "full_load_speeds",
   "full_load_torques", "kickdown_release", "kickdown_delay", "w_overrun", "fuel_speeds",
   "fuel_torques", "fuel_rates", "fuel_per_joule", "shift_horizon", "engine_inertia",
-  "optimal_rate"};
+  "optimal_rate", "ool_wheel_speeds"};
 // What each key must be: unit, required, fallback, lower bound, open (>) or closed (>=), upper
 // bound (exclusive); a list's spec bounds each of its numbers. Every key needs its entry here
 // (a key without one is refused: "has no range"). Where a bound comes from the vehicle file's
@@ -190,8 +192,10 @@ static const HcvtKeySpec kSpecs[kNumAttr] = {
   // Eq. 44's upshift speeds and band, in w_hat: 0.4-1.0 and 0.01; 100 times wo is no speed
   [aUpshifts] = HCVT_SPEC_UPSHIFT,
   [aShiftBand] = HCVT_SPEC_SHIFT_BAND,
-  // the operating line's speeds: the rated speed's range
+  // the operating line's speeds (per wheel speed, one per power step): the rated speed's range
   [aOolSpeeds] = HCVT_SPEC_ENGINE_SPEED,
+  // its table's wheel speeds, rising from 0: 40 m/s on a 0.15 m tyre is 267 rad/s
+  [aOolWheel] = {"rad/s", 1, 0.0, 0.0, 0, 1e4},
   // its table's power step, 500 W: from 1 W to the largest rated power
   [aOolStep] = {"W", 1, 0.0, 1.0, 0, 7.5e6},
   // the target speed's slew, 150 rad/s^2: 1e5 is a step at the control rate
@@ -258,8 +262,9 @@ typedef struct {
   mjtNum optimal_rate;           // the optimal CVT's engine speed's rate (rad/s^2)
   mjtNum power_time, hold_time, speed_band, damping, Kleak, n2, slip_in_rate, w_overrun;
   mjtNum fuel_per_joule, shift_horizon, J_engine;
-  int nup, nool, nfuel_w, nfuel_T;
-  mjtNum up_hat[kMaxGears], ool[kMaxOol];
+  int nup, nool, nwheel, npow, nfuel_w, nfuel_T;
+  // the operating line: ool[i npow + j] the speed at wheel speed ool_w[i] and power ool_step (j + 1)
+  mjtNum up_hat[kMaxGears], ool[kMaxOol], ool_w[kMaxOolWheel];
   // the fuel rate's grid: regular speeds and torques, rates speed-major (rate[i nfuel_T + j])
   mjtNum fuel_w[kMaxFuelAxis], fuel_T[kMaxFuelAxis], fuel_rate[kMaxFuel];
 } Cycle;
@@ -451,6 +456,7 @@ static Cycle* Create(const mjModel* m, int instance) {
     bad |= Scalar(m, instance, aEngineInertia, &c->J_engine);
     c->nup = bad ? -1 : List(m, instance, aUpshifts, 1, kMaxGears, c->up_hat);
     c->nool = bad ? -1 : List(m, instance, aOolSpeeds, 1, kMaxOol, c->ool);
+    c->nwheel = bad ? -1 : List(m, instance, aOolWheel, 1, kMaxOolWheel, c->ool_w);
     c->nfuel_w = bad ? -1 : List(m, instance, aFuelSpeeds, 2, kMaxFuelAxis, c->fuel_w);
     c->nfuel_T = bad ? -1 : List(m, instance, aFuelTorques, 2, kMaxFuelAxis, c->fuel_T);
     int nrate = -1;
@@ -461,10 +467,20 @@ static Cycle* Create(const mjModel* m, int instance) {
       mju_warning("%s instance '%s': the fuel grid's %d x %d rates are more than %d", kPluginName,
                   HcvtInstanceName(m, instance), c->nfuel_w, c->nfuel_T, kMaxFuel);
     }
-    if (bad || c->nup < 0 || c->nool < 0 || nrate < 0) {
+    if (bad || c->nup < 0 || c->nool < 0 || c->nwheel < 0 || nrate < 0) {
       free(c);
       return NULL;
     }
+    int rising = 1;
+    for (int i = 1; i < c->nwheel; i++) rising &= c->ool_w[i] > c->ool_w[i - 1];
+    if (!rising || c->nool % c->nwheel) {
+      mju_warning("%s instance '%s': ool_wheel_speeds must rise and ool_speeds have one row of "
+                  "speeds per wheel speed (%d numbers for %d wheel speeds)", kPluginName,
+                  HcvtInstanceName(m, instance), c->nool, c->nwheel);
+      free(c);
+      return NULL;
+    }
+    c->npow = c->nool / c->nwheel;
     if (!RegularAxis(c->fuel_w, c->nfuel_w) || !RegularAxis(c->fuel_T, c->nfuel_T)) {
       mju_warning("%s instance '%s': fuel_speeds and fuel_torques must rise in equal steps",
                   kPluginName, HcvtInstanceName(m, instance));
@@ -524,22 +540,38 @@ static mjtNum StrategyAlpha(const Cycle* c, const mjtNum* s, mjtNum w, mjtNum Nt
   return Clip1(demand);
 }
 
-// the efficient strategy's target engine speed: the optimal line at the filtered power (it follows
-// a rising demand at once and a falling one low-passed over power_time), moving at most ool_rate
-// per second; where the driver asks for no power (power <= 0: coasting, braking) the overrun
-// speed w_overrun, above the fuel cut's, so that the closed throttle burns nothing
-static mjtNum WeTarget(const Cycle* c, mjtNum* s, mjtNum power) {
+// the operating line's speed at wheel speed w in power column j: linear between the table's wheel
+// speeds (a nearest row would step the target at each midpoint as the car speeds up), its first
+// and last rows outside them; one row (the engine's own line, the default) for every wheel speed
+static mjtNum LineSpeed(const Cycle* c, mjtNum w, int j) {
+  const mjtNum* W = c->ool_w;
+  int n = c->nwheel;
+  if (n == 1 || !(w > W[0])) return c->ool[j];
+  if (w >= W[n - 1]) return c->ool[(n - 1) * c->npow + j];
+  int i = 0;                        // W[i] <= w < W[i + 1]
+  while (i < n - 2 && w >= W[i + 1]) i++;
+  mjtNum f = (w - W[i]) / (W[i + 1] - W[i]);
+  mjtNum a = c->ool[i * c->npow + j], b = c->ool[(i + 1) * c->npow + j];
+  return a + f * (b - a);
+}
+
+// the efficient strategy's target engine speed: the optimal line at wheel speed w and the filtered
+// power (the driver's F v; it follows a rising demand at once and a falling one low-passed over
+// power_time), moving at most ool_rate per second; where the driver asks for no power (power <= 0:
+// coasting, braking) the overrun speed w_overrun, above the fuel cut's, so that the closed
+// throttle burns nothing
+static mjtNum WeTarget(const Cycle* c, mjtNum* s, mjtNum w, mjtNum power) {
   mjtNum a = c->dt / c->power_time;
   if (power > s[kSPower]) s[kSPower] = power;
   else s[kSPower] += (power - s[kSPower]) * (a < 1 ? a : 1);
   mjtNum p = s[kSPower];
-  // bisect_left over the powers ool_step (j + 1), j = 0 .. nool - 1
-  int lo = 0, hi = c->nool;
+  // bisect_left over the powers ool_step (j + 1), j = 0 .. npow - 1
+  int lo = 0, hi = c->npow;
   while (lo < hi) {
     int mid = (lo + hi) / 2;
     if (c->ool_step * (mid + 1) < p) lo = mid + 1; else hi = mid;
   }
-  mjtNum want = p > 0 ? c->ool[lo < c->nool - 1 ? lo : c->nool - 1] : c->w_floor;
+  mjtNum want = p > 0 ? LineSpeed(c, w, lo < c->npow - 1 ? lo : c->npow - 1) : c->w_floor;
   if (!(power > 0)) want = c->w_overrun;
   mjtNum step = c->ool_rate * c->dt, d = want - s[kSTarget];
   s[kSTarget] += d > step ? step : (d < -step ? -step : d);
@@ -687,7 +719,9 @@ static int StockGear(const Cycle* c, const mjtNum* up, mjtNum w, int gear, mjtNu
   return g;
 }
 
-static int StrategyGear(const Cycle* c, mjtNum* s, mjtNum w, int gear, mjtNum power,
+// (w_car: the car's speed over the tyre radius, v / R, at which the efficient target is looked up,
+// as the stroke is set: the driven wheels ring on their tyres)
+static int StrategyGear(const Cycle* c, mjtNum* s, mjtNum w, mjtNum w_car, int gear, mjtNum power,
                         mjtNum T_wheels) {
   if (Optimal(s)) {
     s[kSOverrun] = OptimalOverrun(c, s, power);
@@ -702,7 +736,7 @@ static int StrategyGear(const Cycle* c, mjtNum* s, mjtNum w, int gear, mjtNum po
     return g;
   }
   if (!Efficient(s)) return HcvtHysteresisGear(c->up_hat, c->nup, w / c->wo, gear, c->shift_band);
-  return EfficientGear(c, s, w, gear, WeTarget(c, s, power), power);
+  return EfficientGear(c, s, w, gear, WeTarget(c, s, w_car, power), power);
 }
 
 
@@ -929,7 +963,7 @@ static Command Powertrain(const Cycle* c, mjtNum* s, mjtNum w, mjtNum we, mjtNum
         s[kSOverrun] = 0.0;
       } else {
         s[kSLastDir] = 0.0;
-        s[kSGear] = gear = c->cvt ? StrategyGear(c, s, w, 0, power, T_wheels)
+        s[kSGear] = gear = c->cvt ? StrategyGear(c, s, w, v / c->R, 0, power, T_wheels)
                                   : HcvtHysteresisGear(s + kSUp, c->ngear - 1, w, 0, 0.0);
       }
       To(s, kLaunch);
@@ -991,7 +1025,7 @@ static Command Powertrain(const Cycle* c, mjtNum* s, mjtNum w, mjtNum we, mjtNum
     return Cmd(Te < hi ? Te : hi, 0, 0.0, brake, gear, alpha);
   }
   // drive: clutch locked
-  int next = StrategyGear(c, s, w, gear, power, T_wheels);
+  int next = StrategyGear(c, s, w, v / c->R, gear, power, T_wheels);
   if (next != gear) {
     s[kSGear] = next;
     s[kSAlpha] = StrategyAlpha(c, s, w, c->gear[next]);
@@ -1245,12 +1279,13 @@ HCVT_EXPORT double hcvt_cycle_shift_cost(const mjModel* m, const mjData* d, int 
   return c && c->cvt ? ShiftCost(c, we_now, we_new, power) : NAN;
 }
 
-// the efficient strategy's target engine speed after one control period at the driver's power
-// `power` (its filter and target in plugin_state, moved as the plugin moves them)
-HCVT_EXPORT double hcvt_cycle_we_target(const mjModel* m, mjData* d, int instance, double power) {
+// the efficient strategy's target engine speed after one control period at wheel speed w and the
+// driver's power `power` (its filter and target in plugin_state, moved as the plugin moves them)
+HCVT_EXPORT double hcvt_cycle_we_target(const mjModel* m, mjData* d, int instance, double w,
+                                        double power) {
   const Cycle* c = (const Cycle*)d->plugin_data[instance];
   if (!c || !c->cvt) return NAN;
-  return WeTarget(c, d->plugin_state + m->plugin_stateadr[instance], power);
+  return WeTarget(c, d->plugin_state + m->plugin_stateadr[instance], w, power);
 }
 
 // the stock truck's gear (schedule and kick-down) at wheel speed w in `gear` with the wheel torque
@@ -1360,7 +1395,7 @@ HCVT_EXPORT int hcvt_cycle_optimal_overrun(const mjModel* m, mjData* d, int inst
   s[kSStrategy] = 2.0;                       // hcvt_mj.scenarios.cycle.control.STRATEGIES
   s[kSFfGear] = gear_ff, s[kSFfWe] = we_ff;
   OptimalTarget(c, s);
-  int g = StrategyGear(c, s, w, gear, power, 0.0);
+  int g = StrategyGear(c, s, w, w, gear, power, 0.0);
   *target = s[kSTarget], *overrun = s[kSOverrun] > 0.5;
   return g;
 }

@@ -36,7 +36,7 @@ for name, restype, args in (
         ("hcvt_cycle_fuel_rate", _D, [_D, _D]),
         ("hcvt_cycle_shift_cost", _D, [_D, _D, _D]),
         ("hcvt_cycle_stock_gear", _I, [_D, _I, _D, _D]),
-        ("hcvt_cycle_we_target", _D, [_D]),
+        ("hcvt_cycle_we_target", _D, [_D, _D]),
         ("hcvt_cycle_driver_force", _D, [_D, _D, _D, _D]),
         ("hcvt_cycle_effective_mass", _D, [_I, _I, _D]),
         ("hcvt_cycle_slip_in_locks", _I, [_D, _D]),
@@ -70,8 +70,10 @@ class Laws:
     def stock_gear(self, w, gear, T_wheels, over):
         return _lib.hcvt_cycle_stock_gear(*self._a, w, gear, T_wheels, over)
 
-    def we_target(self, power):
-        return _lib.hcvt_cycle_we_target(*self._a, power)
+    def we_target(self, power, w=10.0):
+        """The target after one period at the driver's power ``power`` and wheel speed ``w``
+        (rad/s; 10: any, on the engine's own line, the default, one row for every wheel speed)."""
+        return _lib.hcvt_cycle_we_target(*self._a, w, power)
 
     def force(self, v, v_ahead, m_eff, I):
         return _lib.hcvt_cycle_driver_force(*self._a, v, v_ahead, m_eff, I)

@@ -276,7 +276,7 @@ CYCLE_BOUNDS = {
     "fuel_speeds": (0.0, False, 21000.0), "fuel_torques": (-1e5, False, 3.4e4),
     "fuel_rates": (0.0, False, 35.0), "fuel_per_joule": (1e-8, False, 2.5e-6),
     "shift_horizon": (0.0, False, 1000.0), "engine_inertia": (1e-3, False, 100.0),
-    "optimal_rate": (0.0, True, 1e5)}
+    "optimal_rate": (0.0, True, 1e5), "ool_wheel_speeds": (0.0, False, 1e4)}
 
 
 def _outside(bounds: dict) -> list[tuple[str, str, str]]:
@@ -353,7 +353,8 @@ def test_each_cycle_control_key_is_refused_just_outside_its_range(monkeypatch, k
     from hcvt_mj.scenarios.cycle.control import plugin_config
 
     config = plugin_config(DESIGN, "cvt")
-    listed = len(config[key].split()) > 1
+    # (ool_wheel_speeds: a list of one number on the engine's own line, the default)
+    listed = len(config[key].split()) > 1 or key == "ool_wheel_speeds"
     text = _with_first(config, key, value) if listed else value
     with pytest.raises(ValueError) as e:
         _compile_cycle(monkeypatch, key, text)
@@ -366,6 +367,25 @@ def test_every_key_of_both_controllers_has_its_bounds_here() -> None:
 
     assert set(_ramp_config()) == set(RAMP_BOUNDS)
     assert set(plugin_config(DESIGN, "cvt")) == set(CYCLE_BOUNDS)
+
+
+@pytest.mark.parametrize("case", ["not rising", "rows"])
+def test_the_operating_lines_wheel_speeds_must_rise_and_give_the_table_its_rows(monkeypatch,
+                                                                                case) -> None:
+    """The line's table: one row of ool_speeds per wheel speed of ool_wheel_speeds, which rise.
+    Each case breaks one of the two: two rows (the engine's line twice) at falling wheel speeds;
+    three rising wheel speeds for the one row's 167 speeds (a prime: no row count divides it)."""
+    from hcvt_mj.scenarios.cycle import control as cycle_control
+    from hcvt_mj.scenarios.cycle.model import build_cycle_model
+
+    original = cycle_control.plugin_config
+    row = original(DESIGN, "cvt")["ool_speeds"]
+    assert len(row.split()) == 167
+    keys = ({"ool_wheel_speeds": "10 0", "ool_speeds": f"{row} {row}"} if case == "not rising"
+            else {"ool_wheel_speeds": "0 10 20"})
+    monkeypatch.setattr(cycle_control, "plugin_config", lambda *a, **k: {**original(*a, **k), **keys})
+    with pytest.raises(ValueError, match="ool_wheel_speeds must rise and ool_speeds have one row"):
+        mujoco.MjData(build_cycle_model(DESIGN, "cvt"))
 
 
 @pytest.mark.parametrize("plugin", ["ramp", "cycle"])

@@ -188,27 +188,40 @@ def test_the_optimal_cvt_s_overrun_and_speed_are_the_plugins():
     assert overruns > 100 and g_p != 3          # it overran, and shifted
 
 
-def test_the_efficient_target_is_the_plugins_with_and_without_power():
-    """The twin's WeTarget (its _Strategy's filter and target) against the plugin's exported
-    hcvt_cycle_we_target at its period: both brought to the overrun speed at no power, then a
-    power that comes and goes (coasting between pulls): the same target at every update."""
+@pytest.mark.parametrize("config, line", [("paper", "engine"), ("realistic", "engine"),
+                                          ("paper", "losses"), ("realistic", "losses")])
+def test_the_efficient_target_is_the_plugins_with_and_without_power(config, line):
+    """The twin's WeTarget (its _Strategy's filter, line and target) against the plugin's
+    exported hcvt_cycle_we_target at its period: both brought to the overrun speed at no power,
+    then a power that comes and goes (coasting between pulls) at a wheel speed that wanders over
+    the line's table and past its ends: the same target at every update, on either car, on the
+    engine's own line and on the line with the car's losses (the design's own table)."""
+    from hcvt_mj.paper.params import default_design, driven_design
+    from hcvt_mj.quasistatic.driveline import config_losses
+    from hcvt_mj.scenarios.cycle.model import build_cycle_model
     from tests.test_cycle_laws import Laws
 
-    laws = Laws()
-    twin = _Strategy(DesignSet.of([DESIGN]), "cvt", "efficient", CONTROLS, cc.CONTROL_DT)
+    base = default_design(config)
+    laws = Laws(model=build_cycle_model(base, "cvt", config, line=line))
+    design = driven_design(base, "cvt", config)
+    c = controls(design, line_losses=config_losses(config, design) if line == "losses" else None)
+    twin = _Strategy(DesignSet.of([design]), "cvt", "efficient", c, cc.CONTROL_DT)
     one = np.array([True])
     for _ in range(2000):
-        laws.we_target(0.0)
+        laws.we_target(0.0, 10.0)
         twin.gear(10.0, np.array([2]), 0.0, one)
     rng = np.random.default_rng(7)
     powers = np.repeat(np.where(rng.random(40) < 0.3, 0.0, rng.uniform(1e3, 30e3, 40)), 50)
+    top = 40.0 / design.vehicle.tire_radius            # the loss table's top wheel speed
+    speeds = np.repeat(rng.uniform(-0.05 * top, 1.1 * top, 200), 10)
     seen = set()
-    for p in powers:
-        plugin = laws.we_target(float(p))
-        twin.gear(10.0, np.array([2]), float(p), one)
-        # relative 1e-12: the same filter and rate limit in C and numpy, a few ulps apart at most
+    for p, w in zip(powers, speeds):
+        plugin = laws.we_target(float(p), float(w))
+        twin.gear(float(w), np.array([2]), float(p), one)
+        # relative 1e-12: the same filter, interpolation and rate limit in C and numpy, a few
+        # ulps apart at most
         assert float(twin.target[0]) == pytest.approx(plugin, rel=1e-12)
-        seen.add(plugin == cc.overrun_speed(DESIGN.engine))
+        seen.add(plugin == cc.overrun_speed(design.engine))
     assert seen == {True, False}
 
 
@@ -218,6 +231,7 @@ def test_the_settings_are_the_plugins():
     c = CONTROLS
     assert [float(x) for x in cfg["launch_speed"].split()] == list(c.launch_speed)
     assert [float(x) for x in cfg["ool_speeds"].split()] == list(c.ool_speeds)
+    assert [float(x) for x in cfg["ool_wheel_speeds"].split()] == list(c.ool_wheel_speeds)
     assert [float(x) for x in cfg["full_load_speeds"].split()] == list(c.full_load_speeds)
     assert [float(x) for x in cfg["full_load_torques"].split()] == list(c.full_load_torques)
     for key in ("fuel_speeds", "fuel_torques", "fuel_rates"):

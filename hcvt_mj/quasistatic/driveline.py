@@ -112,6 +112,13 @@ def config_losses(config: str, design: Design | None = None) -> LossSet:
     chosen = loss_set(config, design=design)
     if design is None:
         return chosen
+    return driven_losses(chosen, design)
+
+
+def driven_losses(chosen: LossSet, design: Design) -> LossSet:
+    """The loss set ``chosen`` as ``design``'s car drives with it (:func:`config_losses`): the
+    retrofit's charge pump on the pump shaft, the final drive's spin drag off under a
+    coast-down's road load."""
     meshes = chosen.meshes
     if design.vehicle.road_load.coastdown:
         meshes = replace(meshes, final_drive_drag=0.0)

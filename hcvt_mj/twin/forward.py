@@ -98,8 +98,11 @@ class Controls:
     (speeds rad/s, rising; torques N m: the plugin's ``full_load_speeds``, ``full_load_torques``); the stock truck's upshift wheel
     speeds and downshift band (rad/s), its kick-down's release share (-) and delay (s; the
     defaults: no kick-down); the CVT's Eq. 44 upshifts (w / wo) and band; the efficient
-    strategy's operating line (rad/s at ool_power_step, 2 ool_power_step, ... W), its rate (rad/s
-    per s), floor (rad/s), power filter (s), hold against a shift back (s) and speed band (-), its
+    strategy's operating line (rad/s at ool_power_step, 2 ool_power_step, ... W of the driver's
+    power, one row per wheel speed of ool_wheel_speeds, rad/s; ool_table: the caller's function
+    of a :class:`DesignSet` giving each design's own rows, shape (designs, wheel speeds,
+    powers), None: ool_speeds for every design), its rate (rad/s per s), floor (rad/s), power
+    filter (s), hold against a shift back (s) and speed band (-), its
     target where the driver asks for no power (rad/s; 0: the floor's); the CVT's torque cap (x
     Pmax); the idle speed loop's gains (N m per rad/s, N m per rad), which hold the engine at the
     launch speed while the clutch slips; the shift's declutched gap (the plugin's kShift: at least shift_slip_in s, ended once
@@ -141,6 +144,8 @@ class Controls:
     shift_timeout: float = 0.0
     sync_time: float = 0.0
     slip_in_rate: float = math.inf
+    ool_wheel_speeds: tuple[float, ...] = (0.0,)
+    ool_table: object = None
     fuel_speeds: tuple[float, ...] = ()
     fuel_torques: tuple[float, ...] = ()
     fuel_rates: tuple[float, ...] = ()
@@ -276,8 +281,17 @@ class _Strategy:
         self.vp_vm, self.K = hs.Vp / hs.Vm, r.K
         self.stock_up = np.asarray(c.stock_upshifts, float)
         self.cvt_up = np.asarray(c.cvt_upshifts, float)
-        self.ool = np.asarray(c.ool_speeds, float)
-        self.ool_p = c.ool_power_step * np.arange(1, self.ool.size + 1)
+        # the operating line (designs, wheel speeds, powers): each design's own where the caller
+        # gives its function (the line with the losses depends on the ratios, the displacements
+        # and Pmax), else ool_speeds' rows for every design
+        self.ool_w = np.asarray(c.ool_wheel_speeds, float)
+        if c.ool_table is not None and self.cvt and self.eff:
+            self.ool = np.asarray(c.ool_table(ds), float)
+        else:
+            rows = np.asarray(c.ool_speeds, float).reshape(self.ool_w.size, -1)
+            self.ool = np.broadcast_to(rows, (n, *rows.shape))
+        self.ool_p = c.ool_power_step * np.arange(1, self.ool.shape[2] + 1)
+        self.rows = np.arange(n)
         self.power = np.zeros(n)
         self.target = np.full(n, c.w_floor)
         self.in_gear = np.zeros(n)
@@ -348,14 +362,28 @@ class _Strategy:
         a = min(self.dt / c.power_time, 1.0)
         self.power = np.where(mask, np.where(power > self.power, power,
                                              self.power + (power - self.power) * a), self.power)
-        j = np.minimum(np.searchsorted(self.ool_p, self.power, side="left"), self.ool.size - 1)
-        want = np.where(self.power > 0, self.ool[j], c.w_floor)
+        j = np.minimum(np.searchsorted(self.ool_p, self.power, side="left"), self.ool_p.size - 1)
+        want = np.where(self.power > 0, self.line_speed(w, j), c.w_floor)
         if c.w_overrun > 0:              # the driver asks for no power: above the fuel cut
             want = np.where(power > 0, want, c.w_overrun)
         step = c.ool_rate * self.dt
         self.target = np.where(mask, self.target + np.clip(want - self.target, -step, step),
                                self.target)
         return self.efficient_gear(w, gear, self.target, mask, power)
+
+    def line_speed(self, w, j: NDArray[np.int64]) -> Array:
+        """The plugin's LineSpeed: each design's line at wheel speed ``w`` in power column ``j``,
+        linear between the table's wheel speeds (its arithmetic), the end rows outside them."""
+        W, tab, rows = self.ool_w, self.ool, self.rows
+        first = tab[rows, 0, j]
+        if W.size == 1:
+            return first
+        w = np.broadcast_to(np.asarray(w, float), rows.shape)
+        i = np.clip(np.searchsorted(W, w, side="right") - 1, 0, W.size - 2)
+        f = (w - W[i]) / (W[i + 1] - W[i])
+        a, b = tab[rows, i, j], tab[rows, i + 1, j]
+        out = np.where(w >= W[-1], tab[rows, -1, j], a + f * (b - a))
+        return np.where(w > W[0], out, first)
 
     def optimal_gear(self, w, gear: NDArray[np.int64]) -> NDArray[np.int64]:
         """The plugin's OptimalGear at wheel speed ``w`` at the step's start :attr:`now`: the

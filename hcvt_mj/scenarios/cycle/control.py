@@ -15,8 +15,9 @@ here once and reach the plugin as its config, :func:`add_controller`) and the pl
   ``paper`` (Eq. 44 gears with the ramp's hysteresis, Eq. 43 swash plate: the engine held at weo
   wherever alpha can) and ``efficient`` (gear and alpha that put the engine at the speed where the
   power the driver asks for costs least fuel on the map: the optimal operating line,
-  :func:`operating_line`, within alpha's range, and above the fuel cut where it asks for none,
-  :func:`overrun_speed`; its gear choice's settings below).
+  :func:`operating_line`, or with the line ``losses`` (:data:`LINES`) the one that counts the
+  transmission's own losses, :func:`operating_table`; within alpha's range, and above the fuel cut
+  where it asks for none, :func:`overrun_speed`; its gear choice's settings below).
 * The powertrain: the state machine of clutch, brakes, idle controller and shifts:
   ``stop`` (brakes hold the car, declutched, engine idling), ``launch`` (clutch slipping at the
   torque the driver asks for; from standstill the engine held at a launch speed, :data:`LAUNCH_RPM`
@@ -265,6 +266,10 @@ def stock_upshifts(design: Design, upshift_mps: tuple[float, ...] | None = None)
 OOL_FUEL_SHARE = 0.01
 OOL_RESERVE = 0.7
 OOL_GRID = 200            # speeds from W_FLOOR to the rated-power speed, as lowest_bsfc_point's
+# the efficient strategy's operating lines: the engine's own (by power, :func:`operating_line`, the
+# default) and the one that counts the transmission's own losses (by wheel speed and power,
+# :func:`operating_table`, below)
+LINES = ("engine", "losses")
 
 
 @functools.lru_cache(maxsize=8)
@@ -292,6 +297,187 @@ def operating_line(engine) -> tuple[float, ...]:
         good = np.flatnonzero((rate <= (1.0 + OOL_FUEL_SHARE) * rate.min()) & (T <= OOL_RESERVE * full))
         out.append(float(w[good[0]] if good.size else w[int(np.argmin(rate))]))
     return tuple(out)
+
+
+# The operating line with the transmission's own losses (:func:`wheel_line`, :func:`operating_table`),
+# the efficient strategy's LINES "losses" (``hcvt cycle ... --line losses``); the default, "engine",
+# is the engine's own line above (:func:`operating_line`), one row for every wheel speed, since the
+# losses' line measured no better (below) and costs the twin a table per design.
+# By wheel power first: for each wheel speed of a grid and each wheel power (OOL_POWER_STEP
+# apart), the engine speed whose ENGINE fuel rate for that wheel power is least over the design's
+# gears x OOL_STROKES strokes, through the quasi-static drive line with the config's losses
+# (hcvt_mj.paper.losses, (L1)-(L7), as the twin and the bound have them), by the rules above: the
+# lowest speed within OOL_FUEL_SHARE of the least whose engine torque is within OOL_RESERVE of the
+# full load (else the least-fuel one), the line within P_MARGIN Pmax, the engine between W_FLOOR
+# and the rated-power speed and within its full load. The speed is the stroke's kinematic one
+# (Eq. 26: the strategy's alpha for it is that stroke; the leaking line turns the engine a little
+# off it). Where no gear and stroke carries the power (at rest, at a low wheel speed below W_FLOOR
+# in 1st at full stroke, beyond the cap or the full load), the engine's own line at that power
+# (:func:`operating_line`). With ideal parts (the paper config) the engine's power is the wheel
+# power and the line is the engine's own on the speeds the strokes reach, within Pmax.
+# Then by the driver's power as the plugin has it: the driver's F v is not the tyres' power but
+# the engine's at Eq. 26's speed (the plugin's engine torque is the driver's wheel torque F R over
+# the overall ratio, and the driver's integral makes up the losses: on HWFET's cruise, realistic
+# config, F v 16.7 kW, the engine 16.8 kW, the tyres 14.4 kW), so the plugin's table at the
+# driver's power p is the line's speed at the least wheel power whose request (the chosen
+# stroke's engine torque times its speed) reaches p. Looked up by the wheel power, the same line
+# counted the losses twice: MuJoCo HWFET realistic 1.353 L against 1.3361 (+1.3 %), the engine
+# 100-130 rpm above the engine's line's at 18-27 kW for the same losses. The twin's power is its
+# wheel power (its engine gives the losses on top), which it looks up in the same table.
+# Measured (`hcvt cycle CYCLE --strategy efficient [--config realistic] [--line losses]`, 21
+# strokes), against the engine's own line: UDDS 0.80829 -> 0.80852 L (paper config, 146 -> 144
+# gear changes), 1.07024 -> 1.07016 L (realistic, 165 -> 160); HWFET 0.91545 -> 0.91565 L,
+# 1.33624 -> 1.33691 L (realistic, +0.05 %), every drive valid; the twin (`--model quasistatic`)
+# UDDS realistic 1.06783 -> 1.07018 L, HWFET 1.33379 -> 1.33203 L. (An earlier build of the same
+# line, before the shift's cost and the overrun: UDDS realistic 1.0696 -> 1.0678 L, -0.17 %; its
+# grids below were chosen then, on those drives.)
+# The losses barely move the fuel: at 5-20 m/s and 2-20 kW the line's speeds are -15 to +23 % off
+# the ideal parts' line (one entry in five by more than 5 %), but the map's valley is flat and
+# the drive line's losses move little with the stroke (on HWFET realistic the meshes' and the
+# hydrostat's losses 1155.7 / 503.1 kJ -> 1155.3 / 501.7 kJ).
+OOL_WHEEL_TOP = 40.0      # m/s: the table's top wheel speed (US06 reaches 35.9 m/s)
+# m/s between the table's wheel speeds, interpolated linearly between them (a nearest entry would
+# step the target at each midpoint as the car speeds up, and the steps cost shifts): the losses
+# move the best speed slowly with the wheel speed (the spin drags with its square, the
+# hydrostat's share with the stroke the wheel speed asks). Every 5 m/s: UDDS / HWFET realistic
+# 1.0684 / 1.3377 L against 1.0678 / 1.3368 L at 2.5 m/s
+OOL_WHEEL_STEP = 2.5
+# strokes over alpha in [-1, 1] for each gear: 0.1 apart, 2.5-4 % of the engine speed (Eq. 26,
+# k = 0.25). MuJoCo realistic, UDDS / HWFET: 21 strokes 1.0678 / 1.3368 L, 31 1.0701 / 1.3363 L,
+# 41 1.0700 / 1.3361 L (the engine's line: 1.0696 / 1.3361 L): no finer grid is better on both,
+# and each table costs the twin's batches one build per design (about 0.07 s at 21 strokes, 0.18 s
+# at 41)
+OOL_STROKES = 21
+LINE_ITERATIONS = 4       # the leaking line's fixed point, as the twin's (hcvt_mj.twin.forward)
+
+
+def line_wheel_speeds(tire_radius: float):
+    """rad/s: the table's wheel speeds, 0, OOL_WHEEL_STEP, ... OOL_WHEEL_TOP (m/s) / tyre radius."""
+    import numpy as np
+
+    n = int(round(OOL_WHEEL_TOP / OOL_WHEEL_STEP))
+    return np.arange(n + 1) * (OOL_WHEEL_STEP / tire_radius)
+
+
+@functools.lru_cache(maxsize=8)         # (operating_table keeps its result per design)
+def wheel_line(engine, gear_ratios: tuple[float, ...], tire_radius: float, ratios, hydrostat,
+               losses=None):
+    """The line by wheel power: (speeds, requests), each of shape (wheel speeds, powers). At the
+    wheel speeds :func:`line_wheel_speeds` and the wheel powers OOL_POWER_STEP, 2 OOL_POWER_STEP,
+    ... up to ``engine``'s rated power, the rule of the comment above over the gears
+    ``gear_ratios`` x :data:`OOL_STROKES` strokes of the design's ``ratios`` (as built) and
+    ``hydrostat`` through (L1)-(L7) with the loss set ``losses``
+    (:class:`hcvt_mj.paper.loss_sets.LossSet`, as :func:`hcvt_mj.quasistatic.driveline.config_losses`
+    gives it; None: ideal parts): the chosen stroke's kinematic speed (rad/s) and the driver's
+    power that asks for it (W: the engine's torque there times that speed, the plugin's F v;
+    the wheel power itself where the entry is the engine's own line). Kept per design and loss
+    set (read-only arrays)."""
+    import numpy as np
+
+    from hcvt_mj.paper.fuel import FuelModel
+    from hcvt_mj.paper.losses import MeshLosses, lossy_shafts_from_wheel
+    from hcvt_mj.paper.wilson import Losses, leakage_coefficient
+
+    units, meshes = (Losses(), MeshLosses()) if losses is None else (losses.units, losses.meshes)
+    fuel = FuelModel(engine)
+    W = line_wheel_speeds(tire_radius)
+    n_p = int(engine.max_power / OOL_POWER_STEP)
+    Pw = OOL_POWER_STEP * np.arange(1, n_p + 1)
+    Nt = np.asarray(gear_ratios, float)
+    A = np.linspace(-1.0, 1.0, OOL_STROKES)
+    r, hs = ratios, hydrostat
+    lo, hi = W_FLOOR, engine.max_power_speed
+    # Eq. 26: the kinematic engine speed of each (wheel speed, gear, stroke)
+    kin = (W[:, None, None] * r.nd * Nt[None, :, None]
+           / (r.P1 * (1.0 - r.K * (hs.Vp / hs.Vm) * A[None, None, :])))
+    # the candidates whose engine can turn between the floor and the rated speed: the leaking
+    # line turns it off Eq. 26 by Nt nr nh Kleak |P| / (Vm P1 D) (hcvt_mj.paper.leakage), at most
+    # that at P_MARGIN Pmax (1 % more: the fixed point's pressure against the speeds'; at 2.5 m/s
+    # and 5 kW the slip turns the engine at the floor's 1100 rpm where Eq. 26 gives 1011 rpm)
+    D = 1.0 - r.K * (hs.Vp / hs.Vm) * A[None, None, :]
+    slip = (1.01 * Nt[None, :, None] * r.nr * r.nh * leakage_coefficient(hs.Vp, hs.Vm, units)
+            * P_MARGIN * hs.Pmax / (hs.Vm * r.P1 * D))
+    ii, gg, aa = np.nonzero((W[:, None, None] > 0) & (kin + slip >= lo) & (kin - slip <= hi))
+    speeds = np.broadcast_to(np.asarray(operating_line(engine), float)[:n_p], (W.size, n_p)).copy()
+    requests = np.broadcast_to(Pw, (W.size, n_p)).copy()
+    if ii.size:
+        # the points that may pass (the rest surely fail, left out of the closed form: the engine
+        # gives at least the wheel power, so the wheel power within the full-load power at the
+        # fastest the slip can turn it; the line's pressure within the margin, the ideal line's
+        # Eq. 30 pressure within 1 / 0.8 of it: the losses between the wheels and the motor are
+        # a few %)
+        w = np.broadcast_to(W[ii][:, None], (ii.size, n_p))
+        P = np.broadcast_to(Pw[None, :], w.shape)
+        up = (kin + slip)[ii, gg, aa][:, None]
+        T = P / (2.0 * w)
+        maybe = ((P <= up * fuel.full_load(up))
+                 & (2.0 * r.nh * r.nr * T / (r.nd * hs.Vm) <= P_MARGIN * hs.Pmax / 0.8))
+        m = np.nonzero(maybe)
+        s = lossy_shafts_from_wheel(w[m], T[m], A[aa][m[0]], Nt[gg][m[0]], r, hs, units, meshes,
+                                    iterations=LINE_ITERATIONS)
+        we, Te = s.shafts.we, s.shafts.Te
+        full = fuel.full_load(we)
+        good = (we >= lo) & (we <= hi) & (Te <= full) & (np.abs(s.P) <= P_MARGIN * hs.Pmax)
+        ok = np.zeros(w.shape, bool)
+        ok[m] = good
+        rate = np.full(w.shape, np.inf)
+        rate[m] = np.where(good, fuel.rate(np.clip(we, lo, hi), np.where(good, Te, 0.0)), np.inf)
+        reserve = np.zeros(w.shape, bool)
+        reserve[m] = Te <= OOL_RESERVE * full
+        torque = np.full(w.shape, np.inf)
+        torque[m] = Te
+        speed = np.broadcast_to(kin[ii, gg, aa][:, None], rate.shape)
+        start = np.flatnonzero(np.r_[True, ii[1:] != ii[:-1]])       # each wheel speed's rows
+        count = np.diff(np.r_[start, ii.size])
+        least = np.minimum.reduceat(rate, start, axis=0)             # (wheel speeds, powers)
+        band = (rate <= (1.0 + OOL_FUEL_SHARE) * np.repeat(least, count, axis=0)) & reserve & ok
+        lowest = np.minimum.reduceat(np.where(band, speed, np.inf), start, axis=0)
+        cheapest = ok & (rate == np.repeat(least, count, axis=0))
+        best = np.minimum.reduceat(np.where(cheapest, speed, np.inf), start, axis=0)
+        use_band = np.isfinite(lowest)
+        pick = np.where(use_band, lowest, best)
+        chosen = np.where(np.repeat(use_band, count, axis=0), band, cheapest) & (
+            speed == np.repeat(pick, count, axis=0))
+        Te_pick = np.minimum.reduceat(np.where(chosen, torque, np.inf), start, axis=0)
+        rows = ii[start]
+        found = np.isfinite(pick)
+        speeds[rows] = np.where(found, pick, speeds[rows])
+        requests[rows] = np.where(found, Te_pick * pick, requests[rows])
+    speeds.setflags(write=False)
+    requests.setflags(write=False)
+    return speeds, requests
+
+
+@functools.lru_cache(maxsize=2048)
+def operating_table(engine, gear_ratios: tuple[float, ...], tire_radius: float, ratios, hydrostat,
+                    losses=None):
+    """The efficient strategy's target engine speeds (rad/s), shape (wheel speeds, powers): at the
+    wheel speeds :func:`line_wheel_speeds` and the driver's powers (the plugin's F v: the
+    engine's at the ideal ratio) OOL_POWER_STEP, 2 OOL_POWER_STEP, ..., the speed :func:`wheel_line`
+    chose for the least wheel power whose request reaches that power (the requests' running
+    largest, bisect left: as the plugin looks the power up). Arguments: :func:`wheel_line`'s.
+    Kept per design and loss set (a read-only array): every CVT cycle model's build and every
+    design of the twin's batches asks for it."""
+    import numpy as np
+
+    speeds, requests = wheel_line(engine, gear_ratios, tire_radius, ratios, hydrostat, losses)
+    n_p = speeds.shape[1]
+    Pw = OOL_POWER_STEP * np.arange(1, n_p + 1)
+    reach = np.maximum.accumulate(requests, axis=1)
+    out = np.empty_like(speeds)
+    for i in range(speeds.shape[0]):
+        # (1e-9: with ideal parts a request is its wheel power to round-off, taken as reached)
+        j = np.minimum(np.searchsorted(reach[i], Pw * (1.0 - 1e-9), side="left"), n_p - 1)
+        out[i] = speeds[i, j]
+    out.setflags(write=False)
+    return out
+
+
+def design_table(design: Design, losses=None):
+    """:func:`operating_table` of ``design`` (its engine, gearbox, tyre, as-built ratios and
+    hydrostat) with the loss set ``losses``."""
+    return operating_table(design.engine, tuple(design.gear_ratios), design.vehicle.tire_radius,
+                           design.ratios("as_built"), design.hydrostat, losses)
 
 
 def overrun_speed(engine) -> float:
@@ -348,11 +534,15 @@ def _text(x) -> str:
     return repr(float(x))
 
 
-def plugin_config(design: Design, transmission: str, losses=None) -> dict[str, str]:
+def plugin_config(design: Design, transmission: str, losses=None, line_losses=None) -> dict[str, str]:
     """The ``hcvt.cycle_control`` plugin's config for ``design``'s car with the ``transmission``
     (``cvt`` or ``stock``): this module's settings and the design's data, SI; ``losses``: the
     pump's and motor's (:class:`hcvt_mj.paper.wilson.Losses`) on the compressible line, for the
-    leakage stroke of the active damping's kinematic speed (None: none)."""
+    leakage stroke of the active damping's kinematic speed (None: none); ``line_losses``: the
+    efficient strategy's line with the transmission's own losses (:func:`operating_table`), the
+    car's loss set (a :class:`hcvt_mj.paper.loss_sets.LossSet` as
+    :func:`hcvt_mj.quasistatic.driveline.driven_losses` gives it; None: the engine's own line,
+    :func:`operating_line`, one row for every wheel speed)."""
     from hcvt_mj.model.drivetrain import DIGEST_SIGN
     from hcvt_mj.paper.wilson import leakage_coefficient
     from hcvt_mj.scenarios.ramp.controllers import ENGINE_DAMPING, SHIFT_BAND
@@ -394,7 +584,11 @@ def plugin_config(design: Design, transmission: str, losses=None) -> dict[str, s
             # the driver's torque is capped where that reaches P_MARGIN Pmax (both driven wheels)
             "wheel_torque_max": 2.0 * P_MARGIN * float(line_torque_limit(r, hs)),
             "upshifts": list(UPSHIFTS), "shift_band": SHIFT_BAND,
-            "ool_speeds": list(operating_line(e)), "ool_power_step": OOL_POWER_STEP,
+            # the operating line over wheel speed x the driver's power, one row per wheel speed
+            "ool_wheel_speeds": [0.0] if line_losses is None else list(line_wheel_speeds(veh.tire_radius)),
+            "ool_speeds": (list(operating_line(e)) if line_losses is None
+                           else list(design_table(design, line_losses).ravel())),
+            "ool_power_step": OOL_POWER_STEP,
             "ool_rate": OOL_RATE, "optimal_rate": OPTIMAL_RATE, "w_floor": W_FLOOR,
             "power_time": POWER_TIME,
             "hold_time": HOLD_TIME, "speed_band": SPEED_BAND, "engine_damping": ENGINE_DAMPING,
@@ -408,11 +602,11 @@ def plugin_config(design: Design, transmission: str, losses=None) -> dict[str, s
     return {k: _text(v) for k, v in cfg.items()}
 
 
-def add_controller(spec, design: Design, transmission: str, losses=None) -> None:
+def add_controller(spec, design: Design, transmission: str, losses=None, line_losses=None) -> None:
     """Add the ``hcvt.cycle_control`` plugin (the last plugin: it reads the others' new state
-    after their advance) and its inputs (``nuserdata``) to the car's spec; ``losses``: as
-    :func:`plugin_config`'s."""
+    after their advance) and its inputs (``nuserdata``) to the car's spec; ``losses``,
+    ``line_losses``: as :func:`plugin_config`'s."""
     spec.nuserdata = max(spec.nuserdata, USERDATA)
     spec.activate_plugin(PLUGIN_NAME)
     plugin = spec.add_plugin(name=INSTANCE, plugin_name=PLUGIN_NAME, active=True)
-    plugin.config = plugin_config(design, transmission, losses)
+    plugin.config = plugin_config(design, transmission, losses, line_losses)

@@ -41,7 +41,7 @@ from hcvt_mj.paper.loss_sets import LOSS_SETS, loss_set
 from hcvt_mj.paper.params import Design, DesignFileError, default_design, load_design
 from hcvt_mj.paper.plausibility import Finding
 from hcvt_mj.scenarios.cycle import control as cc
-from hcvt_mj.scenarios.cycle.control import STATES
+from hcvt_mj.scenarios.cycle.control import LINES, STATES
 from hcvt_mj.scenarios.cycle.model import CYCLE_CONFIGS, TRANSMISSIONS, build_cycle_model, driven_design
 from hcvt_mj.run.loop import ArmedController, Diverged, ProgressBar, Recorder, run_loop
 
@@ -89,13 +89,14 @@ class CycleResult:
     sim_time: float = 0.0
     steps: int = 0
     losses: str = "paper"     # the loss set run (hcvt_mj.paper.loss_sets)
+    line: str = "engine"      # the efficient strategy's operating line (control.LINES)
 
 
 def run_cycle(cycle: Cycle, transmission: str = "cvt", strategy: str = "paper",
               config: str = "paper", design: Design | None = None, *,
               model: mujoco.MjModel | None = None, recorder: Recorder | None = None,
               observer=None, progress=None, upshift_mps: tuple[float, ...] | None = None,
-              losses: str | None = None, feedforward=None) -> CycleResult:
+              losses: str | None = None, feedforward=None, line: str = "engine") -> CycleResult:
     """Drive ``cycle`` (module docstring) and return every control update's sample and the figures.
 
     The controllers run inside ``mj_step`` (the model's ``hcvt.cycle_control`` plugin,
@@ -107,7 +108,9 @@ def run_cycle(cycle: Cycle, transmission: str = "cvt", strategy: str = "paper",
     given, the set it was built with, for the result's record). Strategy ``optimal`` (either
     car): the fuel bound's schedule as feed-forward, ``feedforward``
     (:class:`hcvt_mj.bound.feedforward.Feedforward`; None: :func:`hcvt_mj.scenarios.cycle.optimum.optimal_feedforward`
-    computes it here, the bound of the same car, config and cycle)."""
+    computes it here, the bound of the same car, config and cycle). ``line``: the efficient
+    strategy's operating line of the model built here (:func:`build_cycle_model`; with ``model``
+    given, the line it was built with, for the result's record)."""
     from hcvt_mj.model.clutch import ClutchBrakes
     from hcvt_mj.model.drivetrain import DIGEST_SIGN
     from hcvt_mj.model.couplings import Couplings
@@ -127,7 +130,7 @@ def run_cycle(cycle: Cycle, transmission: str = "cvt", strategy: str = "paper",
 
         feedforward = optimal_feedforward(cycle, design, transmission, config)[0]
     design = driven_design(design, transmission, config)
-    model = model or build_cycle_model(design, transmission, config, losses=losses)
+    model = model or build_cycle_model(design, transmission, config, losses=losses, line=line)
     up = cc.stock_upshifts(design, upshift_mps)
     fuel = FuelModel(design.engine)
     data = mujoco.MjData(model)
@@ -188,7 +191,7 @@ def run_cycle(cycle: Cycle, transmission: str = "cvt", strategy: str = "paper",
     r = CycleResult(cycle.name, transmission,
                     strategy if cvt or strategy == "optimal" else "manual", config,
                     cols, rate, wall_time=run.wall_time, sim_time=run.sim_time, steps=run.steps,
-                    losses=loss_set(config, losses).name)
+                    losses=loss_set(config, losses).name, line=line)
     r.figures.update(figures(r, cycle, design, J_wheels, ke1 - ke0, pe1 - pe0))
     return r
 
@@ -270,7 +273,8 @@ def summary(r: CycleResult) -> str:
     L = f["E_losses_kJ"]
     lines = [
         f"cycle {r.cycle}: {r.transmission}" + (f" [{r.strategy}, {r.config}]" if r.transmission == "cvt" or r.strategy == "optimal" else "")
-        + (f" with losses {r.losses}" if r.losses != loss_set(r.config).name else ""),
+        + (f" with losses {r.losses}" if r.losses != loss_set(r.config).name else "")
+        + (f", the operating line with the losses" if r.line != "engine" else ""),
         f"  distance {f['distance_km']:.3f} km (schedule {f['cycle_distance_km']:.3f} km) in "
         f"{f['duration_s']:.0f} s; {f['shifts']} gear changes; largest travel at a stop "
         f"{f['stop_drift_max_m'] * 1e3:.3f} mm",
@@ -306,7 +310,8 @@ JSON_KEYS = ("distance_km", "duration_s", "fuel_l", "fuel_l_per_100km", "mpg_us"
 def as_json(r: CycleResult) -> dict[str, object]:
     """The run's figures for ``--json``."""
     out: dict[str, object] = {"cycle": r.cycle, "transmission": r.transmission,
-                              "strategy": r.strategy, "config": r.config, "losses": r.losses}
+                              "strategy": r.strategy, "config": r.config, "losses": r.losses,
+                              "line": r.line}
     out.update({k: r.figures[k] for k in JSON_KEYS})
     out.update({k: v for k, v in r.figures.items() if k not in out})
     return out
@@ -379,8 +384,8 @@ def design_findings(design: Design, force: bool = False) -> list[Finding]:
 
 def checked_cycle_model(design: Design, cycle: Cycle, transmission: str = "cvt",
                         config: str = "paper", dt: float | None = None,
-                        losses: str | None = None) -> mujoco.MjModel:
-    """:func:`build_cycle_model` with the checks before the first step: the step count of the
+                        losses: str | None = None, line: str = "engine") -> mujoco.MjModel:
+    """:func:`build_cycle_model` (its ``losses``, ``line``) with the checks before the first step: the step count of the
     ``cycle`` at ``dt`` (s, if given, before the build; else at the model's default timestep,
     after it) and the model's timestep limits (:mod:`hcvt_mj.model.stability`); ValueError
     (TimestepError) with a one-line message."""
@@ -389,7 +394,7 @@ def checked_cycle_model(design: Design, cycle: Cycle, transmission: str = "cvt",
     if dt is not None:
         stability.check_step_count(cycle.duration, dt)
     model = stability.checked_model(
-        lambda: build_cycle_model(design, transmission, config, dt, losses), CONTROL_DT)
+        lambda: build_cycle_model(design, transmission, config, dt, losses, line), CONTROL_DT)
     stability.check_step_count(cycle.duration, model.opt.timestep)
     return model
 
@@ -434,6 +439,11 @@ def _main(argv: list[str] | None) -> int:
     p.add_argument("--vehicle", type=Path, default=None,
                    help="vehicle TOML (default: the paper's Ranger; with --config realistic the "
                         "EPA-style one, ranger_1997_epa.toml)")
+    p.add_argument("--line", choices=LINES, default="engine",
+                   help="the efficient strategy's operating line: engine (the engine's own, by "
+                        "power; the default) or losses (by wheel speed and power, the "
+                        "transmission's own losses counted, a table built per design; "
+                        "docs/cycles.md)")
     p.add_argument("--dt", type=float, default=None,
                    help="timestep in s (default 0.0025; 0.001 for the cvt realistic config)")
     p.add_argument("--json", type=Path, default=None, help="write the figures and verdict as JSON")
@@ -469,8 +479,11 @@ def _main(argv: list[str] | None) -> int:
                            (args.json, "the JSON file"), (args.csv, "the table")):
             if path is not None:
                 check_output(path, what)
+        if args.line != "engine" and (args.transmission != "cvt" or args.strategy != "efficient"):
+            raise ValueError(f"--line {args.line} is the CVT's efficient strategy's; this drive "
+                             f"is the {args.transmission} car's {args.strategy} strategy")
         model = checked_cycle_model(design, cycle, args.transmission, args.config, args.dt,
-                                    args.losses)
+                                    args.losses, args.line)
     except (DesignFileError, CycleError, ValueError) as e:
         print(f"error: {one_line(e)}", file=sys.stderr)
         return 1
@@ -482,7 +495,7 @@ def _main(argv: list[str] | None) -> int:
     try:
         if args.no_record:
             r = run_cycle(cycle, args.transmission, args.strategy, args.config, design, model=model,
-                          progress=ProgressBar(), losses=args.losses, feedforward=ff)
+                          progress=ProgressBar(), losses=args.losses, feedforward=ff, line=args.line)
         else:
             from hcvt_mj.io.blueprint import CYCLE_SERIES, cycle_blueprint, cycle_series
             from hcvt_mj.io.recording import RampRecorder
@@ -502,7 +515,7 @@ def _main(argv: list[str] | None) -> int:
             try:
                 r = run_cycle(cycle, args.transmission, args.strategy, args.config, design,
                               model=model, recorder=rec, progress=ProgressBar(), losses=args.losses,
-                              feedforward=ff)
+                              feedforward=ff, line=args.line)
             finally:
                 rec.close()
     except Diverged as e:

@@ -51,10 +51,11 @@ def cycle_engine(design: Design) -> EngineData:
 
 def build_cycle_model(design: Design, transmission: Transmission = "cvt",
                       config: CycleConfig = "paper", dt: float | None = None,
-                      losses: str | None = None) -> mujoco.MjModel:
+                      losses: str | None = None, line: str = "engine") -> mujoco.MjModel:
     """The compiled car on its road for the cycles (module docstring), at timestep ``dt`` (s),
     with the loss set ``losses`` (:func:`hcvt_mj.paper.loss_sets.loss_set`; None: the config's
-    own). The realistic CVT car with ideal parts is refused (ValueError): the cycles' controllers
+    own); ``line``: the efficient strategy's operating line, one of
+    :data:`hcvt_mj.scenarios.cycle.control.LINES` (``losses``: with the car's own loss set). The realistic CVT car with ideal parts is refused (ValueError): the cycles' controllers
     keep its compliant line below the relief valve only with the machines' losses (their damping
     and the engine's active damping together); without them, on UDDS 0-200 s the relief valve
     opens for 0.67 s and the energy balance misses by 2.7 % of the engine's work (17 % on a 22 s
@@ -63,13 +64,15 @@ def build_cycle_model(design: Design, transmission: Transmission = "cvt",
     from hcvt_mj.model.drivetrain import set_timestep
     from hcvt_mj.model.vehicle_model import scene_spec
     from hcvt_mj.paper.loss_sets import loss_set
-    from hcvt_mj.scenarios.cycle.control import CONTROL_DT, add_controller
+    from hcvt_mj.scenarios.cycle.control import CONTROL_DT, LINES, add_controller
     from hcvt_mj.run.loop import control_steps
 
     if transmission not in TRANSMISSIONS:
         raise ValueError(f"unknown transmission {transmission!r}; expected one of {TRANSMISSIONS}")
     if config not in CYCLE_CONFIGS:
         raise ValueError(f"unknown config {config!r}; expected one of {CYCLE_CONFIGS}")
+    if line not in LINES:
+        raise ValueError(f"unknown operating line {line!r}; expected one of {LINES}")
     design = driven_design(design, transmission, config)
     engine = cycle_engine(design)
     chosen = loss_set(config, losses, design)
@@ -96,5 +99,9 @@ def build_cycle_model(design: Design, transmission: Transmission = "cvt",
     act.forcerange = [lo, hi]
     act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
     act.ctrlrange = [lo, hi]
-    add_controller(spec, design, transmission, chosen.units if config == "realistic" else None)
+    from hcvt_mj.quasistatic.driveline import driven_losses
+
+    add_controller(spec, design, transmission, chosen.units if config == "realistic" else None,
+                   driven_losses(chosen, design) if transmission == "cvt" and line == "losses"
+                   else None)
     return spec.compile()

@@ -22,8 +22,32 @@ RPM = math.pi / 30.0
 DT = 0.1        # s, the twin's control step (docs/twin.md: 0.05 s moves the fuel by < 0.1 %)
 
 
-def controls(design: Design, upshift_mps: tuple[float, ...] | None = None) -> Controls:
-    """The controller's settings of :mod:`hcvt_mj.scenarios.cycle.control` for ``design``'s car."""
+def line_tables(ds: DesignSet, losses):
+    """Each design's operating line with the transmission's own losses (designs, wheel speeds,
+    powers): the plugin's table (:func:`hcvt_mj.scenarios.cycle.control.operating_table`, kept
+    per design) of its ratios, displacements and Pmax with the loss set ``losses``."""
+    import numpy as np
+
+    from hcvt_mj.paper.params import Hydrostat, Ratios
+    from hcvt_mj.quasistatic.driveline import RATIO_SET
+
+    b, r, h = ds.base, ds.ratios, ds.hydrostat
+    fields = ("n1", "n2", "nm", "nh", "na", "nr", "nd")
+    return np.stack([cc.operating_table(
+        b.engine, tuple(b.gear_ratios), b.vehicle.tire_radius,
+        Ratios(RATIO_SET, **{f: float(np.asarray(getattr(r, f))[i]) for f in fields}),
+        Hydrostat(float(h.Vp[i]), float(h.Vm[i]), float(h.Pmax[i])), losses)
+        for i in range(len(ds))])
+
+
+def controls(design: Design, upshift_mps: tuple[float, ...] | None = None,
+             line_losses=None) -> Controls:
+    """The controller's settings of :mod:`hcvt_mj.scenarios.cycle.control` for ``design``'s car;
+    ``line_losses``: the loss set of the efficient strategy's line with the transmission's own
+    losses, each design's own table in a batch (:func:`line_tables`; None: the engine's own
+    line, one for every design, as the plugin's default)."""
+    import functools
+
     from hcvt_mj.paper.ramp_study import UPSHIFTS
     from hcvt_mj.scenarios.ramp.controllers import SHIFT_BAND
 
@@ -41,7 +65,12 @@ def controls(design: Design, upshift_mps: tuple[float, ...] | None = None) -> Co
         stock_upshifts=cc.stock_upshifts(design, upshift_mps),
         downshift_band=cc.DOWNSHIFT_BAND_MPH * cc.MPH / design.vehicle.tire_radius,
         cvt_upshifts=tuple(UPSHIFTS), shift_band=SHIFT_BAND,
-        ool_speeds=cc.operating_line(e), ool_power_step=cc.OOL_POWER_STEP, ool_rate=cc.OOL_RATE,
+        ool_speeds=(cc.operating_line(e) if line_losses is None else
+                    tuple(float(x) for x in cc.design_table(design, line_losses).ravel())),
+        ool_wheel_speeds=((0.0,) if line_losses is None else
+                          tuple(float(x) for x in cc.line_wheel_speeds(design.vehicle.tire_radius))),
+        ool_table=None if line_losses is None else functools.partial(line_tables, losses=line_losses),
+        ool_power_step=cc.OOL_POWER_STEP, ool_rate=cc.OOL_RATE,
         w_floor=cc.W_FLOOR, power_time=cc.POWER_TIME, hold_time=cc.HOLD_TIME,
         speed_band=cc.SPEED_BAND, p_margin=cc.P_MARGIN, idle_kp=cc.IDLE_KP, idle_ki=cc.IDLE_KI,
         kickdown_release=cc.KICKDOWN_RELEASE, kickdown_delay=cc.KICKDOWN_DELAY,
@@ -54,11 +83,15 @@ def controls(design: Design, upshift_mps: tuple[float, ...] | None = None) -> Co
 
 def run_twin(cycle, designs, transmission: str = "cvt", strategy: str = "paper",
              config: str = "paper", *, dt: float = DT, series: bool = False,
-             feedforward=None) -> TwinRun:
+             feedforward=None, line: str = "engine") -> TwinRun:
     """:func:`hcvt_mj.twin.forward.drive` with :func:`controls` of the first design; a list
     of designs is driven as the MuJoCo cycles drive them (the realistic CVT with its retrofit:
     :func:`hcvt_mj.paper.params.driven_design`). Strategy ``optimal``: one design, its bound's
-    ``feedforward`` (None: computed here, :func:`hcvt_mj.scenarios.cycle.optimum.optimal_feedforward`)."""
+    ``feedforward`` (None: computed here, :func:`hcvt_mj.scenarios.cycle.optimum.optimal_feedforward`).
+    ``line``: the efficient strategy's operating line (:data:`hcvt_mj.scenarios.cycle.control.LINES`;
+    ``losses``: each design's own table with the config's losses, as the MuJoCo car's)."""
+    if line not in cc.LINES:
+        raise ValueError(f"unknown operating line {line!r}; expected one of {cc.LINES}")
     if strategy == "optimal" and feedforward is None:
         from hcvt_mj.scenarios.cycle.optimum import optimal_feedforward
         if isinstance(designs, DesignSet) or len(designs) != 1:
@@ -66,8 +99,14 @@ def run_twin(cycle, designs, transmission: str = "cvt", strategy: str = "paper",
         feedforward = optimal_feedforward(cycle, designs[0], transmission, config)[0]
     ds = designs if isinstance(designs, DesignSet) else DesignSet.of(
         [driven_design(d, transmission, config) for d in designs])
-    return drive(cycle, ds, transmission, strategy, config, controls=controls(ds.base), dt=dt,
-                 series=series, feedforward=feedforward)
+    line_losses = None
+    if line == "losses" and transmission == "cvt":
+        from hcvt_mj.quasistatic.driveline import config_losses
+
+        line_losses = config_losses(config, ds.base)
+    return drive(cycle, ds, transmission, strategy, config,
+                 controls=controls(ds.base, line_losses=line_losses), dt=dt, series=series,
+                 feedforward=feedforward)
 
 
 def figures(r: TwinRun, cycle, i: int = 0) -> dict[str, object]:
@@ -153,7 +192,7 @@ def verdict(r: TwinRun, design: Design, i: int = 0, forced: tuple[str, ...] = ()
 
 def main(argv: list[str] | None = None) -> int:
     """``hcvt cycle CYCLE --model quasistatic [--transmission] [--strategy] [--config]
-    [--vehicle F] [--json F] [--no-record]``: the twin's drive (it writes no recording or table:
+    [--vehicle F] [--line engine|losses] [--json F] [--no-record]``: the twin's drive (it writes no recording or table:
     the MuJoCo drive's --out, --csv, --dt, --losses are refused as unknown); exit 0 valid, 1 bad
     input, 3 outside validity."""
     from hcvt_mj.paper.cycles import CycleError, load_cycle
@@ -167,12 +206,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--strategy", choices=("paper", "efficient", "optimal"), default="paper")
     p.add_argument("--config", choices=("paper", "realistic"), default="paper")
     p.add_argument("--vehicle", type=Path, default=None)
+    p.add_argument("--line", choices=cc.LINES, default="engine")
     p.add_argument("--json", type=Path, default=None)
     p.add_argument("--no-record", action="store_true", help="accepted: the twin records nothing")
     args = p.parse_args(argv)
     try:
         design = load_design(args.vehicle) if args.vehicle else default_design(args.config)
         cycle = load_cycle(args.cycle)
+        if args.line != "engine" and (args.transmission != "cvt" or args.strategy != "efficient"):
+            raise ValueError(f"--line {args.line} is the CVT's efficient strategy's; this drive "
+                             f"is the {args.transmission} car's {args.strategy} strategy")
         if args.json is not None:
             check_output(args.json, "the JSON file")
     except (DesignFileError, CycleError, ValueError) as e:
@@ -183,7 +226,8 @@ def main(argv: list[str] | None = None) -> int:
     if status:
         return status
     try:
-        r = run_twin(cycle, [design], args.transmission, args.strategy, args.config, feedforward=ff)
+        r = run_twin(cycle, [design], args.transmission, args.strategy, args.config, feedforward=ff,
+                     line=args.line)
     except ValueError as e:
         print(f"error: {one_line(e)}", file=sys.stderr)
         return 1
@@ -193,7 +237,8 @@ def main(argv: list[str] | None = None) -> int:
     print("\n".join(v.lines()))
     if args.json is not None:
         out = {"cycle": r.cycle, "transmission": r.transmission, "strategy": r.strategy,
-               "config": r.config, "model": "quasistatic", **f, "verdict": v.as_dict()}
+               "config": r.config, "model": "quasistatic", "line": args.line, **f,
+               "verdict": v.as_dict()}
         if not saved(lambda: write_json(args.json, out), args.json, "the JSON file"):
             return 1
         print(f"  figures: {args.json}")
