@@ -1,8 +1,9 @@
-"""The twin's speed: ``python -m validation.bench_twin [--designs 1000] [--workers 2]``.
+"""The twin's speed: ``python -m validation.bench_twin [--designs 1000] [--workers 2] [--line losses]``.
 
 Drives ``--designs`` CVT designs (a grid over the split's r32 with r2 = Ch - r32 (Eq. 37), the
 final drive nd, the pump's and motor's displacements and Pmax around the Ranger's) over UDDS and
-HWFET on the quasi-static twin (efficient strategy, realistic config, the sweep's), in
+HWFET on the quasi-static twin (efficient strategy, realistic config, the sweep's; ``--line
+losses``: on the operating line with the transmission's own losses, each design's own table), in
 ``--workers`` processes, and one MuJoCo UDDS drive of the same car in the same run, one after the
 other; prints both wall times, their ratio, and the twin's time per design and cycle beside
 NREL FASTSim 3's 21 ms for one UDDS (1-D, one transmission efficiency). On a shared machine the
@@ -41,12 +42,13 @@ def designs(rows: np.ndarray):
 
 
 def _work(task):
-    cycle_name, rows, dt = task
+    cycle_name, rows, dt, line = task
     from hcvt_mj.paper.cycles import load_cycle
     from hcvt_mj.scenarios.cycle.twin import run_twin
 
     t0 = time.perf_counter()
-    r = run_twin(load_cycle(cycle_name), designs(rows), "cvt", "efficient", "realistic", dt=dt)
+    r = run_twin(load_cycle(cycle_name), designs(rows), "cvt", "efficient", "realistic", dt=dt,
+                 line=line)
     return cycle_name, r.l_per_100km, time.perf_counter() - t0
 
 
@@ -57,6 +59,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo drive")
     p.add_argument("--dt", type=float, default=None,
                    help="the twin's step, s (default: hcvt_mj.scenarios.cycle.twin.DT)")
+    p.add_argument("--line", choices=("engine", "losses"), default="engine",
+                   help="the efficient strategy's operating line (losses: each design's own "
+                        "table, built in the workers; docs/cycles.md)")
     args = p.parse_args(argv)
     if args.designs < 1 or args.workers < 1:
         p.error("--designs and --workers must be at least 1")
@@ -67,14 +72,14 @@ def main(argv: list[str] | None = None) -> int:
         from hcvt_mj.scenarios.cycle.drive import run_cycle
 
         t0 = time.perf_counter()
-        run_cycle(load_cycle("udds"), "cvt", "efficient", "realistic", ranger())
+        run_cycle(load_cycle("udds"), "cvt", "efficient", "realistic", ranger(), line=args.line)
         mj = time.perf_counter() - t0
         print(f"MuJoCo: one UDDS drive (CVT efficient, realistic) {mj:.1f} s wall", flush=True)
     rows = grid(args.designs)
     parts = np.array_split(np.arange(len(rows)), args.workers)
     from hcvt_mj.scenarios.cycle.twin import DT
     dt = DT if args.dt is None else args.dt
-    tasks = [(c, rows[ix], dt) for c in ("udds", "hwfet") for ix in parts if ix.size]
+    tasks = [(c, rows[ix], dt, args.line) for c in ("udds", "hwfet") for ix in parts if ix.size]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool:
         done = list(pool.map(_work, tasks))
@@ -82,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     busy = sum(x[2] for x in done)
     n = len(rows)
     fuel = {c: np.concatenate([x[1] for x in done if x[0] == c]) for c in ("udds", "hwfet")}
-    print(f"twin (step {dt:g} s): {n} designs x (UDDS + HWFET) on {args.workers} workers {wall:.1f} s wall "
+    print(f"twin (step {dt:g} s, the {args.line} line): {n} designs x (UDDS + HWFET) on {args.workers} workers {wall:.1f} s wall "
           f"({busy:.1f} s in the workers)")
     print(f"  per design and cycle: {wall / (2 * n) * 1e3:.2f} ms wall, {busy / (2 * n) * 1e3:.2f} ms "
           f"of one worker (FASTSim 3: {FASTSIM_UDDS_S * 1e3:.0f} ms for UDDS)")
