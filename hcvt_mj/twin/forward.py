@@ -648,6 +648,17 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
     ceiling = np.zeros(n)
     Tp, ki = c.preview, c.driver_ki
     cols = np.arange(n)
+
+    def launch(m, rolling: bool, we_start) -> None:
+        """The designs ``m`` start to slip the clutch in (the plugin's To(kLaunch)): from rest or
+        neutral (``rolling`` false) or after a shift's gap (true, the plugin's kSRolling), the
+        engine at ``we_start``, the capacity from 0, the idle loop's integral cleared."""
+        nonlocal mode, roll, ceiling, we_l, idle_I
+        mode = np.where(m, LAUNCH, mode)
+        roll = (roll | m) if rolling else (roll & ~m)
+        ceiling = np.where(m, 0.0, ceiling)
+        we_l, idle_I = np.where(m, we_start, we_l), np.where(m, 0.0, idle_I)
+
     for i in range(N):
         if t is not None:
             st.now = float(t[i])
@@ -665,10 +676,7 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
         s = (mode == STOP) & go                  # stop -> launch in 1st
         gear = np.where(s, 0, gear)
         st.last_dir = np.where(s, 0.0, st.last_dir)     # a launch: no shift to hunt against
-        mode = np.where(s, LAUNCH, mode)
-        roll = roll & ~s
-        ceiling = np.where(s, 0.0, ceiling)
-        we_l, idle_I = np.where(s, float(idle), we_l), np.where(s, 0.0, idle_I)
+        launch(s, False, float(idle))
         neu = mode == NEUTRAL
         if neu.any():
             mode = np.where(neu & (vd < 0.05) & halt, STOP, mode)
@@ -676,10 +684,7 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
             if up.any():
                 st.last_dir = np.where(up, 0.0, st.last_dir)
                 gear = np.where(up, st.gear(wd, np.zeros(n, np.int64), power, up, True), gear)
-                mode = np.where(up, LAUNCH, mode)
-                roll = roll & ~up
-                ceiling = np.where(up, 0.0, ceiling)
-                we_l, idle_I = np.where(up, float(idle), we_l), np.where(up, 0.0, idle_I)
+                launch(up, False, float(idle))
         gap0 = mode == SHIFT        # in the gap since an earlier step (its end: below)
         drive = mode == DRIVE
         if drive.any():             # a shift: declutched for the gap, then slipped in (launch)
@@ -690,11 +695,7 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
                 gap_t = np.where(shifted, 0.0, gap_t)
                 we_gap = np.where(shifted, ratio_was * wd, we_gap)
             else:
-                mode = np.where(shifted, LAUNCH, mode)
-                roll = roll | shifted
-                ceiling = np.where(shifted, 0.0, ceiling)
-                we_l = np.where(shifted, ratio_was * wd, we_l)
-                idle_I = np.where(shifted, 0.0, idle_I)
+                launch(shifted, True, ratio_was * wd)
             gear = new
         alpha = st.alpha(wd, gear)
         ratio = st.ratio(alpha, gear)
@@ -703,10 +704,7 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
             gap_t = np.where(gap0, gap_t + dt, gap_t)
             ends = gap0 & ((gap_t >= c.shift_timeout - 1e-9) | ((gap_t >= c.shift_slip_in - 1e-9)
                                                                & (np.abs(we_gap - we_kin) < 0.25 * we_kin)))
-            mode = np.where(ends, LAUNCH, mode)
-            roll = roll | ends
-            ceiling = np.where(ends, 0.0, ceiling)
-            we_l, idle_I = np.where(ends, we_gap, we_l), np.where(ends, 0.0, idle_I)
+            launch(ends, True, we_gap)
         gap = mode == SHIFT
         if gap.any():               # declutched: the engine rev-matches toward the new gear
             x = np.where(gap, we_gap - we_kin, 0.0)
