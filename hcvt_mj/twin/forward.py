@@ -866,7 +866,7 @@ def _capacity(ds: DesignSet, transmission: str, config: str, c: Controls) -> tup
     R, n, G = b.vehicle.tire_radius, len(ds), len(b.gear_ratios)
     r, hs = ds.ratios, ds.hydrostat
     if transmission == "cvt":
-        cap = c.p_margin * hs.Pmax * r.nd * hs.Vm / (r.nh * r.nr) / R          # both wheels
+        cap = 2.0 * c.p_margin * line_torque_limit(r, hs) / R          # both wheels (Eq. 30)
         Nt = np.asarray(b.gear_ratios, float)[:, None]
         w = b.engine.max_power_speed * r.P1 / (r.nd * Nt) * np.ones((G, n))       # alpha = 0
     else:
@@ -984,8 +984,8 @@ def drive(cycle: Cycle, designs: DesignSet | list[Design], transmission: str = "
             # the plugin caps the engine's command at the cap's ideal torque (T_wheels / ratio):
             # the wheels get it through the line's losses (its efficiency at full load, an
             # estimate, _capacity)
-            T_cap = (L.p_margin * hs.Pmax * r.nd * hs.Vm / (2.0 * r.nh * r.nr)) * eta[g, a + np.arange(m)]
-            T_brk = hs.Pmax * hs.Vm * r.nd / (2.0 * r.nh * r.nr)
+            T_brk = line_torque_limit(r, hs)             # one wheel at Pmax (Eq. 30)
+            T_cap = L.p_margin * T_brk * eta[g, a + np.arange(m)]
             T_line = np.clip(T, -T_brk, T_cap)
         else:
             T_line = T + 0.0 * w
