@@ -428,6 +428,8 @@ static Cycle* Create(const mjModel* m, int instance) {
   c->brake_dof[0] = c->fl_dof, c->brake_dof[1] = c->fr_dof;
   c->brake_dof[2] = c->left_dof, c->brake_dof[3] = c->right_dof;
 
+  // either car's optimal strategy's overrun speed
+  bad |= Scalar(m, instance, aWOverrun, &c->w_overrun);
   // CVT: the strategies' data (absent keys read as 0 for the stock truck)
   c->T_wheels_max = INFINITY;
   if (c->cvt) {
@@ -449,7 +451,6 @@ static Cycle* Create(const mjModel* m, int instance) {
     bad |= Scalar(m, instance, aKleak, &c->Kleak);
     bad |= Scalar(m, instance, aN2, &c->n2);
     bad |= Scalar(m, instance, aSlipInRate, &c->slip_in_rate);
-    bad |= Scalar(m, instance, aWOverrun, &c->w_overrun);
     bad |= Scalar(m, instance, aFuelPerJoule, &c->fuel_per_joule);
     bad |= Scalar(m, instance, aShiftHorizon, &c->shift_horizon);
     bad |= Scalar(m, instance, aOptimalRate, &c->optimal_rate);
@@ -527,6 +528,7 @@ static mjtNum AlphaFor(const Cycle* c, mjtNum w, mjtNum Nt, mjtNum we) {
 
 static int Optimal(const mjtNum* s);
 static int OptimalOverrun(const Cycle* c, const mjtNum* s, mjtNum power);
+static int StockOverrunGear(const Cycle* c, int gear, mjtNum w);
 static void OptimalTarget(const Cycle* c, mjtNum* s);
 static mjtNum OptimalAlpha(const Cycle* c, mjtNum w, mjtNum Nt, mjtNum we_ff);
 static int OptimalGear(const Cycle* c, int gear, mjtNum w, mjtNum gear_ff, mjtNum we_ff);
@@ -725,7 +727,10 @@ static int StrategyGear(const Cycle* c, mjtNum* s, mjtNum w, mjtNum w_car, int g
                         mjtNum T_wheels) {
   if (Optimal(s)) {
     s[kSOverrun] = OptimalOverrun(c, s, power);
-    if (s[kSOverrun] > 0.5) return EfficientGear(c, s, w, gear, c->w_overrun, power);
+    if (s[kSOverrun] > 0.5) {
+      return c->cvt ? EfficientGear(c, s, w, gear, c->w_overrun, power)
+                    : StockOverrunGear(c, gear, w);
+    }
     return OptimalGear(c, gear, w, s[kSFfGear], s[kSFfWe]);
   }
   if (!c->cvt) {                  // the time the demand has been above the gear's full load
@@ -769,8 +774,22 @@ static int Optimal(const mjtNum* s) {
 // and the engine fell below the fuel cut, burning at the motoring torque (the twin's UDDS: 7.73
 // -> 5.67 % above the bound with ideal parts, 5.58 -> 4.55 % with every loss; HWFET 1.44 -> 1.28
 // % and 0.62 -> 0.54 %)
+// The stock truck overruns too: its highest gear at or below the present one whose engine turns
+// at the overrun speed or faster, so that the closed throttle brakes on the fuel cut as the car
+// slows (StockOverrunGear); kept in its own gear, it braked below the cut at the idle's fuel per
+// revolution (the twin's UDDS: 3.93 -> 3.37 % above the bound with ideal parts, 2.75 -> 2.15 %
+// with every loss, 221 and 201 gear changes against 121 and 122)
 static int OptimalOverrun(const Cycle* c, const mjtNum* s, mjtNum power) {
-  return c->cvt && !(power > 0) && !(s[kSFfGear] >= 0 && s[kSFfGear] < c->ngear);
+  return !(power > 0) && !(s[kSFfGear] >= 0 && s[kSFfGear] < c->ngear);
+}
+
+// the stock truck's gear in the overrun at wheel speed w in `gear`: the highest at or below it
+// whose engine turns at w_overrun or faster (nd Nt w), the present one where none does
+static int StockOverrunGear(const Cycle* c, int gear, mjtNum w) {
+  for (int g = gear; g >= 0; g--) {
+    if (Ratio(c, 0.0, c->gear[g]) * w >= c->w_overrun) return g;
+  }
+  return gear;
 }
 
 // the engine speed the optimal CVT's stroke holds (kSTarget), once a period: the schedule's, in
@@ -907,13 +926,13 @@ static void BrakeBlend(const Cycle* c, mjtNum we, mjtNum T_wheels, mjtNum ratio,
   *brake = T_wheels < 0 ? Pos(-T_wheels + *Te * ratio) : 0.0;
 }
 
-// the efficient and the optimal CVT's slip-in after a shift (rolling) with the gearbox side at
-// w_gearbox: it slips in while the driver brakes too, where the engine locked there turns above
-// the neutral margin, so that the closed throttle brakes on its fuel cut (the optimal strategy
-// shifts down while braking to the bound's braking gear); the paper strategy and the stock truck
-// declutch: neutral
+// the efficient and the optimal CVT's and the optimal stock truck's slip-in after a shift
+// (rolling) with the gearbox side at w_gearbox: it slips in while the driver brakes too, where the
+// engine locked there turns above the neutral margin, so that the closed throttle brakes on its
+// fuel cut (the optimal strategy shifts down while braking to keep the engine above the cut: its
+// overrun); the paper strategy and the stock truck's manual driver declutch: neutral
 static int BrakingSlipIn(const Cycle* c, const mjtNum* s, mjtNum w_gearbox) {
-  return c->cvt && Efficient(s) && s[kSRolling] > 0.5 &&        // (efficient or optimal)
+  return (c->cvt ? Efficient(s) : Optimal(s)) && s[kSRolling] > 0.5 &&
          w_gearbox >= c->neutral_margin * c->w_idle;
 }
 
@@ -1375,26 +1394,28 @@ HCVT_EXPORT int hcvt_cycle_optimal_command(const mjModel* m, mjData* d, int inst
                                            double w, int gear, double gear_ff, double we_ff,
                                            double* alpha) {
   const Cycle* c = (const Cycle*)d->plugin_data[instance];
+  (void)m;
   if (!c || gear < 0 || gear >= c->ngear || !alpha) return -1;
   int g = OptimalGear(c, gear, w, gear_ff, we_ff);
   *alpha = OptimalAlpha(c, w, c->gear[g], we_ff);
   return g;
 }
 
-// the optimal CVT's period on the instance's state (the strategy set to optimal): the schedule's
-// gear_ff and we_ff read, the stroke's engine speed moved (OptimalTarget, with the overrun of the
-// period before), then the gear at wheel speed w in `gear` with the driver's power `power`
-// (StrategyGear: in the overrun the efficient choice at the overrun speed); the engine speed the
-// stroke then holds in *target, whether the car overruns in *overrun
+// the optimal strategy's period on the instance's state (the strategy set to optimal): the
+// schedule's gear_ff and we_ff read, the CVT's stroke's engine speed moved (OptimalTarget, with
+// the overrun of the period before), then the gear at wheel speed w in `gear` with the driver's
+// power `power` (StrategyGear: in the overrun the CVT's efficient choice at the overrun speed, the
+// stock truck's StockOverrunGear); the engine speed the stroke then holds in *target (the stock
+// truck: no stroke, a value it ignores), whether the car overruns in *overrun
 HCVT_EXPORT int hcvt_cycle_optimal_overrun(const mjModel* m, mjData* d, int instance, double w,
                                            int gear, double gear_ff, double we_ff, double power,
                                            double* target, int* overrun) {
   const Cycle* c = (const Cycle*)d->plugin_data[instance];
-  if (!c || !c->cvt || gear < 0 || gear >= c->ngear || !target || !overrun) return -1;
+  if (!c || gear < 0 || gear >= c->ngear || !target || !overrun) return -1;
   mjtNum* s = d->plugin_state + m->plugin_stateadr[instance];
   s[kSStrategy] = 2.0;                       // hcvt_mj.scenarios.cycle.control.STRATEGIES
   s[kSFfGear] = gear_ff, s[kSFfWe] = we_ff;
-  OptimalTarget(c, s);
+  if (c->cvt) OptimalTarget(c, s);
   int g = StrategyGear(c, s, w, w, gear, power, 0.0);
   *target = s[kSTarget], *overrun = s[kSOverrun] > 0.5;
   return g;

@@ -120,17 +120,20 @@ def test_the_slip_in_locks_just_inside_the_lock_slip_and_not_just_outside(w_gear
 
 def test_under_braking_the_efficient_and_optimal_cvt_slip_in_after_a_shift_and_lock():
     """BrakingSlipIn: after a shift (rolling), with the driver braking, the efficient and the
-    optimal CVT slip the clutch in and lock on the closed throttle (the optimal strategy shifts
-    down to the bound's braking gear to keep the engine on its fuel cut), where the gearbox side
-    turns at or above the neutral margin (1.15 x idle); the paper strategy and the stock truck
-    declutch, and no launch from standstill slips in under braking."""
+    optimal CVT and the optimal stock truck slip the clutch in and lock on the closed throttle
+    (the optimal strategy's overrun shifts down to keep the engine above the fuel cut), where the
+    gearbox side turns at or above the neutral margin (1.15 x idle); the paper strategy and the
+    stock truck's manual driver declutch, and no launch from standstill slips in under braking."""
     edge = cc.NEUTRAL_MARGIN * ENGINE.idle_speed
     for strategy in ("efficient", "optimal"):
         assert LAWS.braking_slip_in(strategy, True, 1.001 * edge) == 1
         assert LAWS.braking_slip_in(strategy, True, 0.999 * edge) == 0
         assert LAWS.braking_slip_in(strategy, False, 2000 * RPM) == 0
     assert LAWS.braking_slip_in("paper", True, 2000 * RPM) == 0
-    assert STOCK_LAWS.braking_slip_in("optimal", True, 2000 * RPM) == 0
+    assert STOCK_LAWS.braking_slip_in("optimal", True, 1.001 * edge) == 1
+    assert STOCK_LAWS.braking_slip_in("optimal", True, 0.999 * edge) == 0
+    assert STOCK_LAWS.braking_slip_in("optimal", False, 2000 * RPM) == 0
+    assert STOCK_LAWS.braking_slip_in("paper", True, 2000 * RPM) == 0   # the manual driver
 
 
 @pytest.mark.parametrize("demand", [10.0, 60.0, 150.0])

@@ -115,11 +115,12 @@ _o.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int, ctypes.c_double, 
 
 
 class Period:
-    """The optimal CVT's period (``hcvt_cycle_optimal_overrun``) on a fresh model's data, its
-    state carried from call to call as the plugin carries it: (gear, target, overrun)."""
+    """The optimal strategy's period (``hcvt_cycle_optimal_overrun``) on a fresh model's data of
+    the ``transmission``'s car, its state carried from call to call as the plugin carries it:
+    (gear, target, overrun)."""
 
-    def __init__(self) -> None:
-        self.law = Law("cvt")
+    def __init__(self, transmission: str = "cvt") -> None:
+        self.law = Law(transmission)
 
     def __call__(self, w, gear, gear_ff, we_ff, power):
         target, over = ctypes.c_double(np.nan), ctypes.c_int(-1)
@@ -146,6 +147,27 @@ def test_the_optimal_cvt_overruns_where_no_power_and_no_gear_are_asked():
     for gear_ff, power in ((2, 0.0), (NONE, 5000.0)):
         g, _, over = Period()(w, top, gear_ff, ratio(0.0, 2) * w, power)
         assert not over and g == (2 if gear_ff == 2 else top)
+
+
+def test_the_optimal_stock_truck_overruns_in_its_highest_gear_above_the_overrun_speed():
+    """Where the driver asks no power and the schedule no gear, the stock truck takes its highest
+    gear at or below the present one whose engine turns at the overrun speed (the fuel cut's + a
+    margin) or faster, nd Nt w: at a wheel speed where 5th and 4th turn below it and 3rd above,
+    3rd from 5th, and 3rd kept from 3rd (a downshift only: 2nd turns faster still); below it in
+    every gear, the present gear. A gear asked, or power asked: the schedule's gear, no overrun."""
+    Nt = DESIGN.gear_ratios
+    w = 0.5 * (W_OVERRUN / (R.nd * Nt[2]) + W_OVERRUN / (R.nd * Nt[3]))   # 3rd above, 4th below
+    assert R.nd * Nt[3] * w < W_OVERRUN <= R.nd * Nt[2] * w
+    top = len(Nt) - 1
+    for start, want in ((top, 2), (2, 2), (1, 1)):
+        g, _, over = Period("stock")(w, start, NONE, 1000.0 * RPM, 0.0)
+        assert over and g == want, start
+    slow = 0.9 * W_OVERRUN / (R.nd * Nt[0])                           # below it even in 1st
+    g, _, over = Period("stock")(slow, 2, NONE, 1000.0 * RPM, 0.0)
+    assert over and g == 2
+    for gear_ff, power in ((3, 0.0), (NONE, 5000.0)):
+        g, _, over = Period("stock")(w, top, gear_ff, 2000.0 * RPM, power)
+        assert not over and g == (3 if gear_ff == 3 else top)
 
 
 def test_the_optimal_cvt_s_engine_speed_moves_at_its_rate():

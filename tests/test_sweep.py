@@ -117,7 +117,14 @@ def test_a_worker_that_dies_idle_is_replaced_without_losing_a_run(small, tmp_pat
         os.kill(other[0].pid, signal.SIGKILL)
         killed.append(other[0].pid)
         stat = Path(f"/proc/{other[0].pid}/stat")
-        while stat.exists() and stat.read_text().rsplit(")", 1)[1].split()[0] != "Z":
+
+        def state():
+            try:
+                return stat.read_text().rsplit(")", 1)[1].split()[0]
+            except (FileNotFoundError, ProcessLookupError):    # reaped between two looks
+                return None
+
+        while state() not in (None, "Z"):
             time.sleep(0.001)                  # dead (its pipe closed), not yet reaped
 
     out = run_sweep(small, LocalBackend(2), tmp_path / "out", started=started)

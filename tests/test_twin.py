@@ -188,6 +188,39 @@ def test_the_optimal_cvt_s_overrun_and_speed_are_the_plugins():
     assert overruns > 100 and g_p != 3          # it overran, and shifted
 
 
+def test_the_optimal_stock_truck_s_overrun_is_the_plugins():
+    """The twin's optimal stock truck (its _Strategy's gear: the schedule's, or in the overrun the
+    highest gear at or below the present one above the overrun speed) against the plugin's
+    exported hcvt_cycle_optimal_overrun at its period, through a schedule that asks gears, then
+    none while the driver coasts and brakes and the car slows, then again: the same gear and
+    overrun at every update, and it shifts down in the overrun."""
+    from types import SimpleNamespace
+
+    from tests.test_cycle_optimal import Period
+
+    rng = np.random.default_rng(11)
+    n = 3000
+    t = np.arange(n) * cc.CONTROL_DT
+    w = np.r_[np.linspace(70.0, 8.0, n // 2), np.linspace(8.0, 50.0, n - n // 2)]
+    gear_ff = np.where((t > 5.0) & (t < 20.0), -1, np.where(t < 5.0, 4, 2))
+    power = np.where((t > 4.0) & (t < 21.0), rng.uniform(-2e3, 0.0, n), rng.uniform(0.0, 8e3, n))
+    ff = SimpleNamespace(at=lambda now: (int(gear_ff[int(round(now / cc.CONTROL_DT))]), 200.0))
+    twin = _Strategy(DesignSet.of([DESIGN]), "stock", "optimal", CONTROLS, cc.CONTROL_DT, ff)
+    plugin = Period("stock")
+    g_p = g_t = 4
+    seen = set()
+    for i in range(n):
+        twin.now = float(t[i])
+        p = max(float(power[i]), 0.0)
+        g_t = int(twin.gear(float(w[i]), np.array([g_t]), np.array([p]), np.array([True]))[0])
+        g_p_was = g_p
+        g_p, _, over = plugin(float(w[i]), g_p, float(gear_ff[i]), 200.0, p)
+        assert (g_t, bool(twin.overrun[0])) == (g_p, over), t[i]
+        if over:
+            seen.add(g_p - g_p_was)
+    assert -1 in seen and 0 in seen            # it overran, in gear and shifting down
+
+
 @pytest.mark.parametrize("config, line", [("paper", "engine"), ("realistic", "engine"),
                                           ("paper", "losses"), ("realistic", "losses")])
 def test_the_efficient_target_is_the_plugins_with_and_without_power(config, line):

@@ -341,6 +341,18 @@ class _Strategy:
                 self.overrun = np.where(mask, False, self.overrun)
                 return np.where(mask, self.optimal_gear(w, base), gear)
             g = np.where(mask, self.optimal_gear(w, gear), gear)
+            if not self.cvt:               # the plugin's OptimalOverrun and StockOverrunGear
+                g_ff, _ = self.ff.at(self.now)
+                self.overrun = np.where(mask, (np.asarray(power) <= 0.0) & ~(0 <= g_ff < self.Nt.size),
+                                        self.overrun)
+                over = mask & self.overrun
+                if over.any():
+                    x = np.broadcast_to(np.asarray(w, float), gear.shape)
+                    g2, found = gear.copy(), np.zeros(gear.shape, bool)
+                    for k in range(self.Nt.size - 1, -1, -1):      # the highest at or below
+                        fits = over & ~found & (k <= gear) & (self.cvt_nd * self.Nt[k] * x >= c.w_overrun)
+                        g2, found = np.where(fits, k, g2), found | fits
+                    g = np.where(over, g2, g)
             if self.cvt:                   # the plugin's OptimalOverrun
                 g_ff, _ = self.ff.at(self.now)
                 self.overrun = np.where(mask, (np.asarray(power) <= 0.0) & ~(0 <= g_ff < self.Nt.size),
@@ -717,7 +729,7 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
             # the efficient and optimal CVT's slip-in after a shift while the driver brakes:
             # locked (the plugin's BrakingSlipIn) where the engine turns above the neutral margin
             brake_in = (lau & roll & (Fd <= 0) & (we_kin >= c.neutral_margin * idle)
-                        if st.cvt and (st.eff or st.ff is not None) else np.zeros(n, bool))
+                        if st.ff is not None or (st.cvt and st.eff) else np.zeros(n, bool))
             mode = np.where(brake_in, DRIVE, np.where(lau & (Fd <= 0), NEUTRAL, mode))
             # the plugin's kLaunch: the driver's wheel torque within the CVT's cap, through the
             # ratio, within the clutch's largest capacity; the CVT's slewed from the last capacity

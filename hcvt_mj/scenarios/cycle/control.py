@@ -573,6 +573,9 @@ def plugin_config(design: Design, transmission: str, losses=None, line_losses=No
         "kickdown_release": KICKDOWN_RELEASE, "kickdown_delay": KICKDOWN_DELAY,
         # the engine's full load: the scaled map's own column (hcvt_mj.paper.fuel), as a table
         "full_load_speeds": list(full_w), "full_load_torques": list(full_T),
+        # either car's overrun (the efficient CVT's target at no power, the optimal strategy's
+        # where it asks no gear either): above the fuel cut
+        "w_overrun": overrun_speed(e),
     }
     if transmission == "cvt":
         r, hs = design.ratios("as_built"), design.hydrostat
@@ -593,7 +596,7 @@ def plugin_config(design: Design, transmission: str, losses=None, line_losses=No
             "power_time": POWER_TIME,
             "hold_time": HOLD_TIME, "speed_band": SPEED_BAND, "engine_damping": ENGINE_DAMPING,
             "Kleak": leakage_coefficient(hs.Vp, hs.Vm, losses) if losses is not None else 0.0,
-            "n2": r.n2, "slip_in_rate": SLIP_IN_RATE, "w_overrun": overrun_speed(e),
+            "n2": r.n2, "slip_in_rate": SLIP_IN_RATE,
             # the shift's cost in the efficient gear choice: the fuel model sampled, the
             # marginal fuel per joule, the horizon, the flywheel
             "fuel_speeds": list(fuel_w), "fuel_torques": list(fuel_T), "fuel_rates": list(fuel_r),
