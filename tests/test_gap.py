@@ -122,3 +122,25 @@ def test_the_states_add_up_to_each_phase_and_hold_their_own_fuel(bound) -> None:
     plain = by_state(CYCLE, t, rate, state, names, pushing)
     assert split["decel"]["b"][1] - plain["decel"]["b"][1] == pytest.approx(2.5, rel=1e-9)
     assert split["decel"]["b"][2] - plain["decel"]["b"][2] == pytest.approx(2.5, rel=1e-9)
+
+
+def test_the_running_difference_ends_at_the_whole_and_steps_where_the_fuel_was_put(bound) -> None:
+    from hcvt_mj.bound.gap import cumulative
+    t, rate = _as_samples(bound)
+    extra = rate.copy()
+    extra[(t >= 25.0) & (t < 26.0)] += 2.5e-3                 # 2.5 g in the second 25-26 s
+    ends, run, phase = cumulative(CYCLE, t, extra, bound)
+    assert ends[-1] == pytest.approx(CYCLE.duration) and phase.size == run.size == ends.size
+    whole = {p.name: p.diff_g for p in by_phase(CYCLE, t, extra, bound)}["all"]
+    assert run[-1] == pytest.approx(whole, rel=1e-12)
+    assert np.all(np.abs(run[ends <= 25.0]) < 1e-9)            # nothing before it
+    assert np.all(np.abs(run[ends >= 26.0] - 2.5) < 1e-9)      # all of it after
+
+
+def test_the_command_writes_the_figure(tmp_path, capsys) -> None:
+    from validation.gap import main
+    stem = tmp_path / "gap"
+    assert main(["udds", "--model", "quasistatic", "--figure", str(stem)]) == 0
+    assert f"figure: {stem}.png, {stem}.svg" in capsys.readouterr().out
+    svg = (tmp_path / "gap.svg").read_text()
+    assert (tmp_path / "gap.png").stat().st_size > 10_000 and 'id="gap"' in svg and 'id="speed"' in svg

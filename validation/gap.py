@@ -5,14 +5,17 @@ twin) and computes its bound and the followable schedule the ``optimal`` strateg
 (``hcvt cycle optimum``, docs/optimum.md); prints the forward drive's fuel against each, split
 by the trace's phase (one-second windows: stop, accel, cruise, decel) and by the bound's mode
 (stop, neutral, slip, locked), and the forward drive's braking in gear by the engine's torque
-and its own fuel by its powertrain state in each phase (:mod:`hcvt_mj.bound.gap`). The parts add up to the whole difference. docs/optimum.md quotes
-these figures ("What the gap means").
+and its own fuel by its powertrain state in each phase (:mod:`hcvt_mj.bound.gap`). The parts
+add up to the whole difference. ``--figure STEM`` also writes the gap summed over the cycle
+(STEM.png, STEM.svg: :mod:`hcvt_mj.io.gap_figure`). docs/optimum.md quotes these figures
+("Where the gap is burned").
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from hcvt_mj.bound.gap import braking, by_mode, by_phase, by_state, state_table, table
 
@@ -57,6 +60,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="the forward drive's (manual: the stock truck's own schedule)")
     p.add_argument("--config", choices=("paper", "realistic"), default="paper")
     p.add_argument("--model", choices=("mujoco", "quasistatic"), default="mujoco")
+    p.add_argument("--figure", type=Path, default=None, metavar="STEM",
+                   help="also write STEM.png and STEM.svg: the gap summed over the cycle")
     args = p.parse_args(argv)
     if args.strategy not in OWN[args.transmission]:
         p.error(f"--strategy {args.strategy} is not the {args.transmission} car's "
@@ -93,6 +98,13 @@ def main(argv: list[str] | None = None) -> int:
                          "in brackets the g where the driver asks for a positive force):",
                          by_state(cycle, t, rate, state, STATES, pushing))
     print("\n".join(lines))
+    if args.figure is not None:
+        from hcvt_mj.io.gap_figure import gap_figure
+
+        paths = gap_figure(args.figure, cycle, t, rate, bound, schedule,
+                           f"{cycle.name}: {args.transmission} {args.strategy}, {args.config} "
+                           f"config ({args.model}) against its bound")
+        print("figure: " + ", ".join(str(x) for x in paths))
     return 0
 
 

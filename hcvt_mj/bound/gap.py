@@ -14,7 +14,9 @@ that the difference of their fuels falls into parts that add up to the whole:
   cannot give, it burns), at the motoring torque below the fuel-cut speed (no cut there), at a
   positive torque (the flywheel's spin-up through a ratio change, the driver's lag);
 * the forward drive's own fuel by its powertrain state in each phase (:func:`by_state`), with the
-  part where the driver asks for a positive force.
+  part where the driver asks for a positive force;
+* the running difference over the cycle (:func:`cumulative`), window by window: where along the
+  cycle the gap builds up.
 
 The windows are the cycle's, not the drive's: a drive that lags its trace burns its launch's fuel
 partly in the trace's stop window before it (the driver's preview). Numpy only.
@@ -106,6 +108,17 @@ def by_phase(cycle: Cycle, t: ArrayLike, rate: ArrayLike, reference: Bound,
     parts = [(p, phase == p) for p in PHASES] + [("all", np.ones(phase.size, bool))]
     return [Part(p, float(np.sum(np.diff(edges)[m])), float(fw[m].sum()), float(ref[m].sum()),
                  float(fw_kj[m].sum()), float(ref_kj[m].sum())) for p, m in parts]
+
+
+def cumulative(cycle: Cycle, t: ArrayLike, rate: ArrayLike, reference: Bound) -> tuple[Array, Array, NDArray[np.str_]]:
+    """The forward drive's fuel less ``reference``'s, summed from the start: (the windows' ends, s;
+    the running difference at each, g; each window's phase). Its last value is
+    :func:`by_phase`'s ``all`` difference."""
+    mid, h, rate = _steps(t, rate)
+    edges, phase = _windows(cycle)
+    d = reference.demand
+    diff = 1e3 * (_sums(mid, h, rate, edges) - _sums(d.t, d.h, reference.rate, edges))
+    return edges[1:], np.cumsum(diff), phase
 
 
 def by_mode(t: ArrayLike, rate: ArrayLike, reference: Bound) -> list[Part]:

@@ -20,7 +20,8 @@ of :mod:`~hcvt_mj.quasistatic.demand` and :mod:`~hcvt_mj.quasistatic.driveline` 
   nearest its middle): the plugin's ``HcvtHysteresisGear``, ``WeTarget`` and ``EfficientGear``;
   either car's ``optimal`` one (the fuel bound's gear and engine speed as feed-forward,
   :mod:`~hcvt_mj.bound.feedforward`; the CVT keeps its gear while its stroke can hold the
-  bound's engine speed): the plugin's ``OptimalGear`` and ``OptimalAlpha``;
+  bound's engine speed; where no power and no gear are asked, the overrun): the plugin's
+  ``OptimalGear``, ``OptimalAlpha``, ``OptimalOverrun`` and ``StockOverrunGear``;
 * the powertrain's states ``stop`` (declutched, idling, braked), ``launch`` (the clutch slipping
   at the torque the gearbox asks for; from standstill the engine at the launch speed: LAUNCH_RPM
   from light to full demand, at least the speed whose full load gives the demand, or the gearbox
@@ -300,7 +301,7 @@ class _Strategy:
         self.idle = ds.base.engine.idle_speed
         self.nd_stock = ds.base.nd
         self.over = np.zeros(n)                           # s the demand is above the full load
-        self.overrun = np.zeros(n, bool)                  # the optimal CVT's overrun (gear())
+        self.overrun = np.zeros(n, bool)                  # the optimal strategy's overrun (gear())
         # the efficient gear choice's shift cost: the line's cap on the tyre torque (the
         # plugin's wheel_torque_max, both wheels), the flywheel, the motoring torque
         self.T_wheels_max = 2.0 * c.p_margin * line_torque_limit(r, hs)
@@ -726,8 +727,9 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
             gap_we[i] = np.where(gap, we_gap, 0.0)
         lau = lau0 = mode == LAUNCH
         if lau.any():
-            # the efficient and optimal CVT's slip-in after a shift while the driver brakes:
-            # locked (the plugin's BrakingSlipIn) where the engine turns above the neutral margin
+            # the efficient and optimal CVT's and the optimal stock truck's slip-in after a shift
+            # while the driver brakes: locked (the plugin's BrakingSlipIn) where the engine turns
+            # above the neutral margin
             brake_in = (lau & roll & (Fd <= 0) & (we_kin >= c.neutral_margin * idle)
                         if st.ff is not None or (st.cvt and st.eff) else np.zeros(n, bool))
             mode = np.where(brake_in, DRIVE, np.where(lau & (Fd <= 0), NEUTRAL, mode))
