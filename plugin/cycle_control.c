@@ -754,18 +754,6 @@ static int Optimal(const mjtNum* s) {
   return s[kSStrategy] > 1.5;
 }
 
-// the gear: the schedule's where it asks for one of the car's gears, else (the schedule in
-// neutral or at a stop: no gear asked) the present one; the powertrain shifts to it in drive.
-// The CVT keeps its present gear while that gear's stroke can hold the engine within the
-// efficient strategy's speed_band of the schedule's speed we_ff at wheel speed w (the bound
-// changes gear as it likes, a shift costing it only the flywheel's energy; the car's shift
-// declutches, rev-matches and slips in: on 200 s of UDDS the bound's 33 gear changes, all
-// followed, cost the car 11 % more fuel than the bound; UDDS 0-300 s realistic: 3.99 % above it
-// keeping the gear only where the stroke holds we_ff exactly, 3.59 % with the band)
-// The stock truck takes the highest gear at or below the asked one that keeps its engine above
-// neutral_margin x idle (the bound locks down to the idle speed; below the margin the powertrain
-// declutches: on UDDS 0-300 s the realistic truck swung between drive and neutral every period
-// in 5th at 810 rpm).
 // the optimal CVT's overrun: the driver asks no power and the schedule asks no gear (the bound
 // declutched, stopped or braking there). The car then runs as the efficient strategy overruns:
 // its gear choice at the overrun speed w_overrun (above the fuel cut's) and the stroke that holds
@@ -777,8 +765,9 @@ static int Optimal(const mjtNum* s) {
 // The stock truck overruns too: its highest gear at or below the present one whose engine turns
 // at the overrun speed or faster, so that the closed throttle brakes on the fuel cut as the car
 // slows (StockOverrunGear); kept in its own gear, it braked below the cut at the idle's fuel per
-// revolution (the twin's UDDS: 3.93 -> 3.37 % above the bound with ideal parts, 2.75 -> 2.15 %
-// with every loss, 221 and 201 gear changes against 121 and 122)
+// revolution (the MuJoCo car's UDDS: 4.21 -> 4.03 % above the bound with ideal parts, 2.76 ->
+// 2.49 % with every loss, 221 and 203 gear changes against 122 and 125; the twin's 3.93 -> 3.37 %
+// and 2.75 -> 2.15 %)
 static int OptimalOverrun(const Cycle* c, const mjtNum* s, mjtNum power) {
   return !(power > 0) && !(s[kSFfGear] >= 0 && s[kSFfGear] < c->ngear);
 }
@@ -804,6 +793,18 @@ static void OptimalTarget(const Cycle* c, mjtNum* s) {
   s[kSTarget] += d > step ? step : (d < -step ? -step : d);
 }
 
+// the gear: the schedule's where it asks for one of the car's gears, else (the schedule in
+// neutral or at a stop: no gear asked) the present one; the powertrain shifts to it in drive.
+// The CVT keeps its present gear while that gear's stroke can hold the engine within the
+// efficient strategy's speed_band of the schedule's speed we_ff at wheel speed w (the bound
+// changes gear as it likes, a shift costing it only the flywheel's energy; the car's shift
+// declutches, rev-matches and slips in: on 200 s of UDDS the bound's 33 gear changes, all
+// followed, cost the car 11 % more fuel than the bound; UDDS 0-300 s realistic: 3.99 % above it
+// keeping the gear only where the stroke holds we_ff exactly, 3.59 % with the band)
+// The stock truck takes the highest gear at or below the asked one that keeps its engine above
+// neutral_margin x idle (the bound locks down to the idle speed; below the margin the powertrain
+// declutches: on UDDS 0-300 s the realistic truck swung between drive and neutral every period
+// in 5th at 810 rpm).
 static int OptimalGear(const Cycle* c, int gear, mjtNum w, mjtNum gear_ff, mjtNum we_ff) {
   if (!(gear_ff >= 0) || !(gear_ff < c->ngear)) return gear;
   int g = (int)gear_ff;

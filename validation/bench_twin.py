@@ -59,7 +59,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo drive")
     p.add_argument("--dt", type=float, default=None,
                    help="the twin's step, s (default: hcvt_mj.scenarios.cycle.twin.DT)")
-    p.add_argument("--line", choices=("engine", "losses"), default="engine",
+    from hcvt_mj.scenarios.cycle.control import LINES
+
+    p.add_argument("--line", choices=LINES, default=LINES[0],
                    help="the efficient strategy's operating line (losses: each design's own "
                         "table, built in the workers; docs/cycles.md)")
     args = p.parse_args(argv)

@@ -40,6 +40,7 @@ def drive(cycle, transmission: str, strategy: str, config: str, model: str, ff):
         s = {k: v[:, 0] for k, v in r.series.items()}
         return (s["t"] - 0.5 * DT, s["rate"], s["state"] == DRIVE, s["T"] < 0.0, s["Te"], s["we"],
                 s["state"].astype(int), s["T"] > 0.0, float(r.fuel_kg[0]))
+    from hcvt_mj.paper.fuel import integrate_fuel
     from hcvt_mj.scenarios.cycle.control import STATES
     from hcvt_mj.scenarios.cycle.drive import run_cycle
 
@@ -47,7 +48,7 @@ def drive(cycle, transmission: str, strategy: str, config: str, model: str, ff):
                   feedforward=ff if strategy == "optimal" else None)
     c = r.columns
     t = c["t"]
-    fuel = float(np.sum(r.fuel_rate[:-1] * np.diff(t)))
+    fuel = float(integrate_fuel(t, r.fuel_rate)[-1])          # the drive's own figure
     return (t, r.fuel_rate, c["state"] == STATES.index("drive"), c["F"] < 0.0, c["Te"], c["we"],
             np.rint(c["state"]).astype(int), c["F"] > 0.0, fuel)
 

@@ -88,6 +88,16 @@ def _steps(t: ArrayLike, rate: ArrayLike) -> tuple[Array, Array, Array]:
     return t + 0.5 * h, h, rate
 
 
+def _windowed_fuel(cycle: Cycle, t: ArrayLike, rate: ArrayLike, reference: Bound):
+    """The windows' edges (s) and phases, and in each window the forward drive's fuel and
+    ``reference``'s (g)."""
+    mid, h, rate = _steps(t, rate)
+    edges, phase = _windows(cycle)
+    d = reference.demand
+    return (edges, phase, 1e3 * _sums(mid, h, rate, edges),
+            1e3 * _sums(d.t, d.h, reference.rate, edges))
+
+
 def by_phase(cycle: Cycle, t: ArrayLike, rate: ArrayLike, reference: Bound,
              power: ArrayLike | None = None) -> list[Part]:
     """The forward drive's fuel (``rate`` kg/s from sample time ``t`` s to the next) against
@@ -95,14 +105,12 @@ def by_phase(cycle: Cycle, t: ArrayLike, rate: ArrayLike, reference: Bound,
     (module docstring), then ``all``; with the forward engine's ``power`` (W, Te we at each
     sample) the engine's positive work too, the forward drive's and the reference's. A drive
     that lags its trace does part of a phase's work in the next window: the work shows it."""
-    mid, h, rate = _steps(t, rate)
-    edges, phase = _windows(cycle)
-    fw = 1e3 * _sums(mid, h, rate, edges)
-    d = reference.demand
-    ref = 1e3 * _sums(d.t, d.h, reference.rate, edges)
+    edges, phase, fw, ref = _windowed_fuel(cycle, t, rate, reference)
     nan = np.full(phase.size, np.nan)
     fw_kj, ref_kj = nan, nan
     if power is not None:
+        mid, h, _ = _steps(t, rate)
+        d = reference.demand
         fw_kj = 1e-3 * _sums(mid, h, np.maximum(np.asarray(power, float), 0.0), edges)
         ref_kj = 1e-3 * _sums(d.t, d.h, np.maximum(reference.Te, 0.0) * reference.we, edges)
     parts = [(p, phase == p) for p in PHASES] + [("all", np.ones(phase.size, bool))]
@@ -114,11 +122,8 @@ def cumulative(cycle: Cycle, t: ArrayLike, rate: ArrayLike, reference: Bound) ->
     """The forward drive's fuel less ``reference``'s, summed from the start: (the windows' ends, s;
     the running difference at each, g; each window's phase). Its last value is
     :func:`by_phase`'s ``all`` difference."""
-    mid, h, rate = _steps(t, rate)
-    edges, phase = _windows(cycle)
-    d = reference.demand
-    diff = 1e3 * (_sums(mid, h, rate, edges) - _sums(d.t, d.h, reference.rate, edges))
-    return edges[1:], np.cumsum(diff), phase
+    edges, phase, fw, ref = _windowed_fuel(cycle, t, rate, reference)
+    return edges[1:], np.cumsum(fw - ref), phase
 
 
 def by_mode(t: ArrayLike, rate: ArrayLike, reference: Bound) -> list[Part]:

@@ -342,26 +342,14 @@ class _Strategy:
                 self.overrun = np.where(mask, False, self.overrun)
                 return np.where(mask, self.optimal_gear(w, base), gear)
             g = np.where(mask, self.optimal_gear(w, gear), gear)
-            if not self.cvt:               # the plugin's OptimalOverrun and StockOverrunGear
-                g_ff, _ = self.ff.at(self.now)
-                self.overrun = np.where(mask, (np.asarray(power) <= 0.0) & ~(0 <= g_ff < self.Nt.size),
-                                        self.overrun)
-                over = mask & self.overrun
-                if over.any():
-                    x = np.broadcast_to(np.asarray(w, float), gear.shape)
-                    g2, found = gear.copy(), np.zeros(gear.shape, bool)
-                    for k in range(self.Nt.size - 1, -1, -1):      # the highest at or below
-                        fits = over & ~found & (k <= gear) & (self.cvt_nd * self.Nt[k] * x >= c.w_overrun)
-                        g2, found = np.where(fits, k, g2), found | fits
-                    g = np.where(over, g2, g)
-            if self.cvt:                   # the plugin's OptimalOverrun
-                g_ff, _ = self.ff.at(self.now)
-                self.overrun = np.where(mask, (np.asarray(power) <= 0.0) & ~(0 <= g_ff < self.Nt.size),
-                                        self.overrun)
-                if self.overrun.any():
-                    eg = self.efficient_gear(w, gear, np.full(gear.shape, c.w_overrun),
-                                             mask & self.overrun, power)
-                    g = np.where(mask & self.overrun, eg, g)
+            g_ff, _ = self.ff.at(self.now)          # the plugin's OptimalOverrun
+            self.overrun = np.where(mask, (np.asarray(power) <= 0.0) & ~(0 <= g_ff < self.Nt.size),
+                                    self.overrun)
+            over = mask & self.overrun
+            if over.any():          # the CVT's efficient gear at the overrun speed; the stock truck's
+                eg = (self.efficient_gear(w, gear, np.full(gear.shape, c.w_overrun), over, power)
+                      if self.cvt else self.stock_overrun_gear(w, gear))
+                g = np.where(over, eg, g)
             return g
         if not self.cvt:
             if from_rest:
@@ -425,6 +413,17 @@ class _Strategy:
             if not low.any():
                 break
             g = np.where(low, g - 1, g)
+        return g
+
+    def stock_overrun_gear(self, w, gear: NDArray[np.int64]) -> NDArray[np.int64]:
+        """The plugin's StockOverrunGear: the highest gear at or below ``gear`` whose engine turns
+        at the overrun speed or faster at wheel speed ``w`` (nd Nt w), the present one where none
+        does."""
+        x = np.broadcast_to(np.asarray(w, float), gear.shape)
+        g, found = gear.copy(), np.zeros(gear.shape, bool)
+        for k in range(self.Nt.size - 1, -1, -1):
+            fits = ~found & (k <= gear) & (self.cvt_nd * self.Nt[k] * x >= self.c.w_overrun)
+            g, found = np.where(fits, k, g), found | fits
         return g
 
     def optimal_target(self) -> None:

@@ -388,13 +388,12 @@ def wheel_line(engine, gear_ratios: tuple[float, ...], tire_radius: float, ratio
     r, hs = ratios, hydrostat
     lo, hi = W_FLOOR, engine.max_power_speed
     # Eq. 26: the kinematic engine speed of each (wheel speed, gear, stroke)
-    kin = (W[:, None, None] * r.nd * Nt[None, :, None]
-           / (r.P1 * (1.0 - r.K * (hs.Vp / hs.Vm) * A[None, None, :])))
+    D = 1.0 - r.K * (hs.Vp / hs.Vm) * A[None, None, :]
+    kin = W[:, None, None] * r.nd * Nt[None, :, None] / (r.P1 * D)
     # the candidates whose engine can turn between the floor and the rated speed: the leaking
     # line turns it off Eq. 26 by Nt nr nh Kleak |P| / (Vm P1 D) (hcvt_mj.paper.leakage), at most
     # that at P_MARGIN Pmax (1 % more: the fixed point's pressure against the speeds'; at 2.5 m/s
     # and 5 kW the slip turns the engine at the floor's 1100 rpm where Eq. 26 gives 1011 rpm)
-    D = 1.0 - r.K * (hs.Vp / hs.Vm) * A[None, None, :]
     slip = (1.01 * Nt[None, :, None] * r.nr * r.nh * leakage_coefficient(hs.Vp, hs.Vm, units)
             * P_MARGIN * hs.Pmax / (hs.Vm * r.P1 * D))
     ii, gg, aa = np.nonzero((W[:, None, None] > 0) & (kin + slip >= lo) & (kin - slip <= hi))
@@ -410,8 +409,7 @@ def wheel_line(engine, gear_ratios: tuple[float, ...], tire_radius: float, ratio
         P = np.broadcast_to(Pw[None, :], w.shape)
         up = (kin + slip)[ii, gg, aa][:, None]
         T = P / (2.0 * w)
-        maybe = ((P <= up * fuel.full_load(up))
-                 & (2.0 * r.nh * r.nr * T / (r.nd * hs.Vm) <= P_MARGIN * hs.Pmax / 0.8))
+        maybe = (P <= up * fuel.full_load(up)) & (T <= P_MARGIN * line_torque_limit(r, hs) / 0.8)
         m = np.nonzero(maybe)
         s = lossy_shafts_from_wheel(w[m], T[m], A[aa][m[0]], Nt[gg][m[0]], r, hs, units, meshes,
                                     iterations=LINE_ITERATIONS)
@@ -478,6 +476,17 @@ def design_table(design: Design, losses=None):
     hydrostat) with the loss set ``losses``."""
     return operating_table(design.engine, tuple(design.gear_ratios), design.vehicle.tire_radius,
                            design.ratios("as_built"), design.hydrostat, losses)
+
+
+def check_line(line: str, transmission: str | None = None, strategy: str | None = None) -> None:
+    """ValueError (one line) unless ``line`` is one of :data:`LINES` and, given the drive's
+    ``transmission`` and ``strategy``, a line other than the default is asked of the CVT's
+    efficient strategy, the one that has it."""
+    if line not in LINES:
+        raise ValueError(f"unknown operating line {line!r}; expected one of {LINES}")
+    if line != LINES[0] and strategy is not None and (transmission != "cvt" or strategy != "efficient"):
+        raise ValueError(f"--line {line} is the CVT's efficient strategy's; this drive is the "
+                         f"{transmission} car's {strategy} strategy")
 
 
 def overrun_speed(engine) -> float:

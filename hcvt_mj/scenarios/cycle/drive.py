@@ -479,9 +479,7 @@ def _main(argv: list[str] | None) -> int:
                            (args.json, "the JSON file"), (args.csv, "the table")):
             if path is not None:
                 check_output(path, what)
-        if args.line != "engine" and (args.transmission != "cvt" or args.strategy != "efficient"):
-            raise ValueError(f"--line {args.line} is the CVT's efficient strategy's; this drive "
-                             f"is the {args.transmission} car's {args.strategy} strategy")
+        cc.check_line(args.line, args.transmission, args.strategy)
         model = checked_cycle_model(design, cycle, args.transmission, args.config, args.dt,
                                     args.losses, args.line)
     except (DesignFileError, CycleError, ValueError) as e:

@@ -64,15 +64,14 @@ def build_cycle_model(design: Design, transmission: Transmission = "cvt",
     from hcvt_mj.model.drivetrain import set_timestep
     from hcvt_mj.model.vehicle_model import scene_spec
     from hcvt_mj.paper.loss_sets import loss_set
-    from hcvt_mj.scenarios.cycle.control import CONTROL_DT, LINES, add_controller
+    from hcvt_mj.scenarios.cycle.control import CONTROL_DT, add_controller, check_line
     from hcvt_mj.run.loop import control_steps
 
     if transmission not in TRANSMISSIONS:
         raise ValueError(f"unknown transmission {transmission!r}; expected one of {TRANSMISSIONS}")
     if config not in CYCLE_CONFIGS:
         raise ValueError(f"unknown config {config!r}; expected one of {CYCLE_CONFIGS}")
-    if line not in LINES:
-        raise ValueError(f"unknown operating line {line!r}; expected one of {LINES}")
+    check_line(line)
     design = driven_design(design, transmission, config)
     engine = cycle_engine(design)
     chosen = loss_set(config, losses, design)

@@ -90,8 +90,7 @@ def run_twin(cycle, designs, transmission: str = "cvt", strategy: str = "paper",
     ``feedforward`` (None: computed here, :func:`hcvt_mj.scenarios.cycle.optimum.optimal_feedforward`).
     ``line``: the efficient strategy's operating line (:data:`hcvt_mj.scenarios.cycle.control.LINES`;
     ``losses``: each design's own table with the config's losses, as the MuJoCo car's)."""
-    if line not in cc.LINES:
-        raise ValueError(f"unknown operating line {line!r}; expected one of {cc.LINES}")
+    cc.check_line(line)
     if strategy == "optimal" and feedforward is None:
         from hcvt_mj.scenarios.cycle.optimum import optimal_feedforward
         if isinstance(designs, DesignSet) or len(designs) != 1:
@@ -206,16 +205,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--strategy", choices=("paper", "efficient", "optimal"), default="paper")
     p.add_argument("--config", choices=("paper", "realistic"), default="paper")
     p.add_argument("--vehicle", type=Path, default=None)
-    p.add_argument("--line", choices=cc.LINES, default="engine")
+    p.add_argument("--line", choices=cc.LINES, default="engine",
+                   help="the efficient strategy's operating line (as the MuJoCo drive's --line)")
     p.add_argument("--json", type=Path, default=None)
     p.add_argument("--no-record", action="store_true", help="accepted: the twin records nothing")
     args = p.parse_args(argv)
     try:
         design = load_design(args.vehicle) if args.vehicle else default_design(args.config)
         cycle = load_cycle(args.cycle)
-        if args.line != "engine" and (args.transmission != "cvt" or args.strategy != "efficient"):
-            raise ValueError(f"--line {args.line} is the CVT's efficient strategy's; this drive "
-                             f"is the {args.transmission} car's {args.strategy} strategy")
+        cc.check_line(args.line, args.transmission, args.strategy)
         if args.json is not None:
             check_output(args.json, "the JSON file")
     except (DesignFileError, CycleError, ValueError) as e:
