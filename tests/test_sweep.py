@@ -68,31 +68,46 @@ def test_local_and_ray_give_the_same_rows(small, tmp_path):
     assert table.column("strategy.leakage_correction").type == "bool"
 
 
-def _kill_inside_its_run(pid: int) -> None:
-    """SIGKILL ``pid`` once it has used 20 ms more CPU than now: it is inside the run just handed
-    to it (a worker waiting for a run uses none), not before it took it (a worker that dies before
-    it says it began a run costs no run: the run goes to another worker)."""
-    def cpu_ticks() -> int:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-        return int(fields[11]) + int(fields[12])          # utime + stime (fields 14, 15 of stat)
+# SIGKILL a process 50 ms after it is first seen running (state R): run as a process of its own,
+# since a thread of the sweep's process waited for the GIL while the sweep's nice-19 output
+# loader held it, starved by the two busy workers, and killed only after the run had ended
+KILLER = """
+import os, signal, sys, time
+stat = f"/proc/{sys.argv[1]}/stat"
+while open(stat).read().rsplit(")", 1)[1].split()[0] != "R":
+    time.sleep(0.001)
+time.sleep(0.05)
+os.kill(int(sys.argv[1]), signal.SIGKILL)
+"""
 
-    start = cpu_ticks()
-    while cpu_ticks() < start + 2:      # 2 ticks of 10 ms; a 10 s ramp takes about 100 ms of CPU
-        time.sleep(0.001)
-    os.kill(pid, signal.SIGKILL)
+
+def _kill_inside_its_run(pid: int):
+    """Kill ``pid`` inside the run just handed to it (KILLER: a 60 s ramp is about 0.7 s of work;
+    a worker waiting for a run sleeps in its poll, state S), not before it took it (a worker that
+    dies before it says it began a run costs no run: the run goes to another worker). Its CPU
+    time is no guide: a worker alone on its core had the CPU time in /proc/PID/stat updated only
+    when it blocked, at its run's end. Returns the killer's process."""
+    import subprocess
+    import sys
+
+    return subprocess.Popen([sys.executable, "-c", KILLER, str(pid)])
 
 
-def test_a_worker_killed_mid_sweep_costs_its_row_only(small, tmp_path):
+def test_a_worker_killed_mid_sweep_costs_its_row_only(tmp_path):
+    # 60 s ramps (about 0.7 s of work each), so that the kill lands well inside the run (the
+    # 10 s ramps' 0.11-0.15 s left little room for the killer's start and wait)
+    path = tmp_path / "small60.toml"
+    path.write_text(textwrap.dedent(SMALL).replace("10.0", "60.0"))
+    small = load_sweep(path)
     killed, hunters = [], []
 
     def started(run, pid):
         if run.index == 1 and not killed:
             killed.append(pid)
-            hunters.append(threading.Thread(target=_kill_inside_its_run, args=(pid,)))
-            hunters[0].start()
+            hunters.append(_kill_inside_its_run(pid))
 
     out = run_sweep(small, LocalBackend(2), tmp_path / "out", started=started)
-    hunters[0].join()
+    hunters[0].wait(30)
     verdicts = [r["verdict"] for r in out.rows]
     assert verdicts == ["valid", "worker died", "valid", "valid"]
     assert f"pid {killed[0]}" in out.rows[1]["reason"] and "SIGKILL" in out.rows[1]["reason"]
