@@ -428,8 +428,10 @@ static Cycle* Create(const mjModel* m, int instance) {
   c->brake_dof[0] = c->fl_dof, c->brake_dof[1] = c->fr_dof;
   c->brake_dof[2] = c->left_dof, c->brake_dof[3] = c->right_dof;
 
-  // either car's optimal strategy's overrun speed
+  // either car's optimal strategy's overrun speed, and the speed band (the efficient CVT's, and
+  // with the neutral margin either car's optimal lowest locked speed, OptimalLockSpeed)
   bad |= Scalar(m, instance, aWOverrun, &c->w_overrun);
+  bad |= Scalar(m, instance, aSpeedBand, &c->speed_band);
   // CVT: the strategies' data (absent keys read as 0 for the stock truck)
   c->T_wheels_max = INFINITY;
   if (c->cvt) {
@@ -446,7 +448,6 @@ static Cycle* Create(const mjModel* m, int instance) {
     bad |= Scalar(m, instance, aWFloor, &c->w_floor);
     bad |= Scalar(m, instance, aPowerTime, &c->power_time);
     bad |= Scalar(m, instance, aHoldTime, &c->hold_time);
-    bad |= Scalar(m, instance, aSpeedBand, &c->speed_band);
     bad |= Scalar(m, instance, aDamping, &c->damping);
     bad |= Scalar(m, instance, aKleak, &c->Kleak);
     bad |= Scalar(m, instance, aN2, &c->n2);
@@ -902,17 +903,41 @@ static int SlipInLocks(const Cycle* c, mjtNum we, mjtNum w_gearbox) {
   return fabs(we - w_gearbox) < c->slip_lock && w_gearbox >= c->neutral_margin * c->w_idle;
 }
 
+// the optimal strategy's lowest locked engine speed: its schedule's, neutral_margin x (1 +
+// speed_band) x idle (hcvt_mj.scenarios.cycle.optimum's followable_limits)
+static mjtNum OptimalLockSpeed(const Cycle* c) {
+  return c->neutral_margin * (1.0 + c->speed_band) * c->w_idle;
+}
+
+// the launch's (or a slip-in's, driving) lock at engine speed we, the gearbox side at w_gearbox,
+// the engine locked there at we_locked (the overall ratio times the wheel speed): SlipInLocks;
+// the optimal strategy's from standstill where its schedule's would, the locked engine at the
+// schedule's lowest locked speed or faster (locked where the gearbox side first reached the
+// engine held there, the realistic CVT's leaking line left the locked engine at the neutral
+// margin, and the car swung between drive, neutral and slip-in at 6 km/h on UDDS)
+static int LaunchLocks(const Cycle* c, const mjtNum* s, mjtNum we, mjtNum w_gearbox,
+                       mjtNum we_locked) {
+  return SlipInLocks(c, we, w_gearbox) &&
+         !(Optimal(s) && s[kSRolling] < 0.5 && we_locked < OptimalLockSpeed(c));
+}
+
 // the engine speed the idle controller holds while the clutch slips in at capacity `demand`.
 // From standstill: the launch line (launch[0] at no demand .. launch[1] at the peak torque), or
 // the lowest speed whose full load gives the demand, or the gearbox side's if that turns faster.
 // Rolling after a shift: the gearbox side's speed, so the clutch locks as soon as the engine
 // matches it (where the gearbox side turns below neutral_margin x idle the clutch cannot lock:
-// from there as from standstill)
-static mjtNum LaunchSpeed(const Cycle* c, int rolling, mjtNum demand, mjtNum w_gearbox) {
+// from there as from standstill). The optimal strategy launches as the schedule it follows:
+// at the lowest speed whose full load gives the demand, from the schedule's lowest locked speed
+// up (OptimalLockSpeed; on the launch line its clutch slipped with the engine at 1150-1450 rpm
+// where the bound's slips at idle)
+static mjtNum LaunchSpeed(const Cycle* c, int rolling, int optimal, mjtNum demand,
+                          mjtNum w_gearbox) {
   if (rolling && w_gearbox >= c->neutral_margin * c->w_idle) return w_gearbox;
   mjtNum frac = demand / c->T_max < 1.0 ? demand / c->T_max : 1.0;
-  mjtNum w = c->launch[0] + frac * (c->launch[1] - c->launch[0]);
-  mjtNum can = FullLoadSpeed(c, demand);
+  mjtNum lock = OptimalLockSpeed(c);
+  mjtNum w = optimal ? lock : c->launch[0] + frac * (c->launch[1] - c->launch[0]);
+  // (the full load is held at its first speed's below it, so the lock speed may give the demand)
+  mjtNum can = optimal && demand <= FullLoad(c, lock) ? lock : FullLoadSpeed(c, demand);
   w = w > can ? w : can;
   return w > w_gearbox ? w : w_gearbox;
 }
@@ -1017,7 +1042,7 @@ static Command Powertrain(const Cycle* c, mjtNum* s, mjtNum w, mjtNum we, mjtNum
       mjtNum was = isfinite(s[kSCapacity]) ? s[kSCapacity] : 0.0, most = was + c->slip_in_rate * c->dt;
       demand = demand < most ? demand : most;
     }
-    if (SlipInLocks(c, we, Nt * w3)) {
+    if (LaunchLocks(c, s, we, Nt * w3, ratio * w)) {
       To(s, kDrive);
       mjtNum Te = Clip(c, we, T_wheels / ratio);
       if (c->cvt) {            // the torque rises from the clutch's capacity at the lock
@@ -1027,7 +1052,7 @@ static Command Powertrain(const Cycle* c, mjtNum* s, mjtNum w, mjtNum we, mjtNum
       s[kSTeCeiling] = Te + c->slip_in_rate * c->dt;
       return Cmd(Te, 1, 0.0, 0.0, gear, alpha);
     }
-    mjtNum w_launch = LaunchSpeed(c, s[kSRolling] > 0.5, demand, Nt * w3);
+    mjtNum w_launch = LaunchSpeed(c, s[kSRolling] > 0.5, Optimal(s), demand, Nt * w3);
     return Cmd(Idle(c, s, we, w_launch, demand), 0, demand, 0.0, gear, alpha);
   }
   if (state == kShift) {
@@ -1347,12 +1372,30 @@ HCVT_EXPORT int hcvt_cycle_slip_in_locks(const mjModel* m, const mjData* d, int 
   return c ? SlipInLocks(c, we, w_gearbox) : -1;
 }
 
-// the engine speed held while the clutch slips in at capacity `demand` (rolling: after a shift)
-HCVT_EXPORT double hcvt_cycle_launch_speed(const mjModel* m, const mjData* d, int instance,
-                                           int rolling, double demand, double w_gearbox) {
+// the launch's lock (1 locks) for the strategy `strategy` (hcvt_mj.scenarios.cycle.control.
+// STRATEGIES' index), after a shift (`rolling`) or not, at engine speed we, the gearbox side at
+// w_gearbox, the engine locked at we_locked
+HCVT_EXPORT int hcvt_cycle_launch_locks(const mjModel* m, const mjData* d, int instance,
+                                        int strategy, int rolling, double we, double w_gearbox,
+                                        double we_locked) {
   const Cycle* c = (const Cycle*)d->plugin_data[instance];
   (void)m;
-  return c ? LaunchSpeed(c, rolling, demand, w_gearbox) : NAN;
+  if (!c) return -1;
+  mjtNum s[kNState] = {0};
+  s[kSStrategy] = strategy, s[kSRolling] = rolling;
+  return LaunchLocks(c, s, we, w_gearbox, we_locked);
+}
+
+// the engine speed held while the clutch slips in at capacity `demand` (rolling: after a shift)
+// for the strategy `strategy` (hcvt_mj.scenarios.cycle.control.STRATEGIES' index)
+HCVT_EXPORT double hcvt_cycle_launch_speed(const mjModel* m, const mjData* d, int instance,
+                                           int strategy, int rolling, double demand,
+                                           double w_gearbox) {
+  const Cycle* c = (const Cycle*)d->plugin_data[instance];
+  (void)m;
+  mjtNum s[kNState] = {0};
+  s[kSStrategy] = strategy;
+  return c ? LaunchSpeed(c, rolling, Optimal(s), demand, w_gearbox) : NAN;
 }
 
 // the slip-in under braking after a shift (1: it slips in and locks on the closed throttle

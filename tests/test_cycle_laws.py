@@ -21,6 +21,7 @@ from hcvt_mj.paper.params import ranger
 from hcvt_mj.scenarios.cycle import control as cc
 from hcvt_mj.scenarios.cycle.drive import run_cycle
 from hcvt_mj.scenarios.cycle.compare import post_shift_slip_ins
+from hcvt_mj.scenarios.cycle.optimum import followable_limits
 from hcvt_mj.scenarios.cycle.model import build_cycle_model
 
 DESIGN = ranger()
@@ -40,7 +41,8 @@ for name, restype, args in (
         ("hcvt_cycle_driver_force", _D, [_D, _D, _D, _D]),
         ("hcvt_cycle_effective_mass", _D, [_I, _I, _D]),
         ("hcvt_cycle_slip_in_locks", _I, [_D, _D]),
-        ("hcvt_cycle_launch_speed", _D, [_I, _D, _D]),
+        ("hcvt_cycle_launch_speed", _D, [_I, _I, _D, _D]),
+        ("hcvt_cycle_launch_locks", _I, [_I, _I, _D, _D, _D]),
         ("hcvt_cycle_braking_slip_in", _I, [_I, _I, _D]),
         ("hcvt_cycle_full_load", _D, [_D]),
         ("hcvt_cycle_brake_blend", _I, [_D, _D, _D, _D, ctypes.POINTER(_D)])):
@@ -84,8 +86,13 @@ class Laws:
     def locks(self, we, w_gearbox):
         return _lib.hcvt_cycle_slip_in_locks(*self._a, we, w_gearbox)
 
-    def launch_speed(self, rolling, demand, w_gearbox):
-        return _lib.hcvt_cycle_launch_speed(*self._a, int(rolling), demand, w_gearbox)
+    def launch_speed(self, rolling, demand, w_gearbox, strategy="efficient"):
+        return _lib.hcvt_cycle_launch_speed(*self._a, cc.STRATEGIES.index(strategy), int(rolling),
+                                            demand, w_gearbox)
+
+    def launch_locks(self, strategy, rolling, we, w_gearbox, we_locked):
+        return _lib.hcvt_cycle_launch_locks(*self._a, cc.STRATEGIES.index(strategy), int(rolling),
+                                            we, w_gearbox, we_locked)
 
     def braking_slip_in(self, strategy, rolling, w_gearbox):
         return _lib.hcvt_cycle_braking_slip_in(*self._a, cc.STRATEGIES.index(strategy),
@@ -153,6 +160,58 @@ def test_after_a_shift_the_engine_is_held_at_the_gearbox_sides_speed(demand):
     # rolling too slowly to lock (below neutral_margin x idle): as from standstill
     for slow in (0.5 * ENGINE.idle_speed, 0.999 * cc.NEUTRAL_MARGIN * ENGINE.idle_speed):
         assert LAWS.launch_speed(True, demand, slow) == LAWS.launch_speed(False, demand, slow)
+
+
+@pytest.mark.parametrize("transmission", ["cvt", "stock"])
+def test_the_optimal_strategy_launches_as_its_bound_from_idle_up(transmission):
+    """From standstill the optimal strategy holds the engine at the lowest speed whose full load
+    gives the clutch's demand, at least its schedule's lowest locked speed (NEUTRAL_MARGIN x (1 +
+    SPEED_BAND) x idle, followable_limits), below the 1200-2000 rpm launch line the other
+    strategies hold; rolling after a shift it holds the gearbox side's speed as they do."""
+    laws = LAWS if transmission == "cvt" else STOCK_LAWS
+    lock = followable_limits(DESIGN)[0]
+    seen = set()
+    for demand in np.linspace(0.0, 0.95 * ENGINE.max_torque, 20):   # demands the full load gives
+        w = laws.launch_speed(False, demand, 0.0, "optimal")
+        if w == pytest.approx(lock, rel=1e-12):      # (the same product in C and Python)
+            assert laws.full_load(lock) >= demand
+            seen.add("lock speed")
+        else:
+            # the full load's table inverted: it gives the demand there (linear segments, so to
+            # round-off) and not 0.1 rpm lower
+            assert w > lock
+            assert laws.full_load(w) == pytest.approx(demand, rel=1e-9)
+            assert laws.full_load(w - 0.1 * RPM) < demand
+            seen.add("full load")
+        line = laws.launch_speed(False, demand, 0.0, "efficient")
+        assert w <= line                 # the same where the full load's speed passes the line's
+        if w < line:
+            seen.add("below the line")
+        wg = 1500.0 * RPM
+        assert laws.launch_speed(True, demand, wg, "optimal") == wg
+        assert laws.launch_speed(False, demand, wg, "optimal") == max(w, wg)
+    assert seen == {"lock speed", "full load", "below the line"}
+
+
+@pytest.mark.parametrize("transmission", ["cvt", "stock"])
+def test_the_optimal_launch_locks_at_its_schedules_lowest_locked_speed(transmission):
+    """Every strategy's slip-in locks on the match above the neutral margin (SlipInLocks); the
+    optimal strategy's launch from standstill only where the engine locked there (the ratio times
+    the wheel speed) turns at its schedule's lowest locked speed or faster; after a shift as the
+    others."""
+    laws = LAWS if transmission == "cvt" else STOCK_LAWS
+    lock = followable_limits(DESIGN)[0]
+    wg = lock * 0.99                             # matched, above the neutral margin
+    assert wg > cc.NEUTRAL_MARGIN * ENGINE.idle_speed
+    for strategy in cc.STRATEGIES:
+        for rolling in (False, True):
+            assert laws.launch_locks(strategy, rolling, wg, wg, 1.01 * lock) == 1
+            held = strategy == "optimal" and not rolling
+            assert laws.launch_locks(strategy, rolling, wg, wg, 0.99 * lock) == int(not held)
+            # not matched, or the gearbox side below the margin: no strategy locks
+            assert laws.launch_locks(strategy, rolling, wg + 2 * cc.SLIP_LOCK, wg, 1.01 * lock) == 0
+            slow = 0.99 * cc.NEUTRAL_MARGIN * ENGINE.idle_speed
+            assert laws.launch_locks(strategy, rolling, slow, slow, 1.01 * lock) == 0
 
 
 def _slip_ins(c) -> np.ndarray:

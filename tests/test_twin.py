@@ -419,15 +419,18 @@ def test_the_launch_speed_and_the_full_load_are_the_plugins():
     demands = np.linspace(0.0, 1.2 * max(CONTROLS.full_load_torques), 25)
     gearbox = np.r_[0.0, 0.8 * e.idle_speed, np.linspace(e.idle_speed, 4000.0 * cc.RPM, 12)]
     seen = set()
-    for rolling in (False, True):
-        for T in demands:
-            for wg in gearbox:
-                twin = float(launch_speed(CONTROLS, e.max_torque, e.idle_speed, rolling, T, wg))
-                plugin = LAWS.launch_speed(rolling, float(T), float(wg))
-                # relative 1e-12: the same formula in C and numpy, a few ulps apart at most
-                assert twin == pytest.approx(plugin, rel=1e-12), (rolling, T, wg)
-                seen.add(round(twin / max(wg, 1e-9), 6) == 1.0)
-    assert seen == {True, False}        # both branches: held at the gearbox side's and above it
+    for strategy in ("efficient", "optimal"):
+        for rolling in (False, True):
+            for T in demands:
+                for wg in gearbox:
+                    twin = float(launch_speed(CONTROLS, e.max_torque, e.idle_speed, rolling, T, wg,
+                                              strategy == "optimal"))
+                    plugin = LAWS.launch_speed(rolling, float(T), float(wg), strategy)
+                    # relative 1e-12: the same formula in C and numpy, a few ulps apart at most
+                    assert twin == pytest.approx(plugin, rel=1e-12), (strategy, rolling, T, wg)
+                    seen.add((strategy, round(twin / max(wg, 1e-9), 6) == 1.0))
+    # both branches of both: held at the gearbox side's and above it
+    assert seen == {(s, b) for s in ("efficient", "optimal") for b in (True, False)}
     speeds = np.linspace(0.0, 1.2 * CONTROLS.full_load_speeds[-1], 200)
     twin = full_load(CONTROLS, speeds)
     plugin = np.array([LAWS.full_load(float(x)) for x in speeds])

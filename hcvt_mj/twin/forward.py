@@ -25,8 +25,8 @@ of :mod:`~hcvt_mj.quasistatic.demand` and :mod:`~hcvt_mj.quasistatic.driveline` 
 * the powertrain's states ``stop`` (declutched, idling, braked), ``launch`` (the clutch slipping
   at the torque the gearbox asks for; from standstill the engine at the launch speed: LAUNCH_RPM
   from light to full demand, at least the speed whose full load gives the demand, or the gearbox
-  side's if faster; after a shift at the gearbox side's speed; locked once the gearbox side
-  reaches it),
+  side's if faster; the optimal strategy's from its schedule's lowest locked speed up; after a
+  shift at the gearbox side's speed; locked once the gearbox side reaches it),
   ``drive`` (locked: the engine's torque the drive line's, Eqs. 26-33 with the config's losses,
   plus its flywheel's J we dwe/dt; closed throttle and the brakes below the motoring torque),
   ``neutral`` (rolling declutched where the locked engine would turn below NEUTRAL_MARGIN x idle).
@@ -600,16 +600,30 @@ def full_load_speed(c: Controls, T) -> Array:
     return out.reshape(T.shape)
 
 
-def launch_speed(c: Controls, T_max: float, idle: float, rolling, demand, w_gearbox) -> Array:
+def optimal_lock_speed(c: Controls, idle: float) -> float:
+    """The plugin's OptimalLockSpeed: the optimal strategy's lowest locked engine speed, its
+    schedule's (neutral_margin x (1 + speed_band) x ``idle``, rad/s), where its launch locks."""
+    return c.neutral_margin * (1.0 + c.speed_band) * idle
+
+
+def launch_speed(c: Controls, T_max: float, idle: float, rolling, demand, w_gearbox,
+                 optimal: bool = False) -> Array:
     """The plugin's LaunchSpeed: the engine speed held while the clutch slips in at capacity
     ``demand``. From standstill (``rolling`` false) the launch line (LAUNCH_RPM from no demand to
     the peak torque), at least the lowest speed whose full load gives the demand, at least the
     gearbox side's ``w_gearbox``; rolling after a shift the gearbox side's speed, so that the
-    clutch locks as soon as the engine matches it (below neutral_margin x idle as from standstill)."""
+    clutch locks as soon as the engine matches it (below neutral_margin x idle as from standstill).
+    The ``optimal`` strategy launches as the schedule it follows: at the lowest speed whose full
+    load gives the demand, from the schedule's lowest locked speed up, neutral_margin x (1 +
+    speed_band) x ``idle`` (the full load held at its first speed's below it)."""
     demand = np.asarray(demand, float)
-    frac = np.minimum(demand / T_max, 1.0)
-    w = np.maximum(c.launch_speed[0] + frac * (c.launch_speed[1] - c.launch_speed[0]),
-                   full_load_speed(c, demand))
+    if optimal:
+        lock = optimal_lock_speed(c, idle)
+        w = np.where(demand <= full_load(c, np.float64(lock)), lock, full_load_speed(c, demand))
+    else:
+        frac = np.minimum(demand / T_max, 1.0)
+        w = np.maximum(c.launch_speed[0] + frac * (c.launch_speed[1] - c.launch_speed[0]),
+                       full_load_speed(c, demand))
     w = np.maximum(w, w_gearbox)
     return np.where(np.asarray(rolling, bool) & (w_gearbox >= c.neutral_margin * idle), w_gearbox, w)
 
@@ -740,13 +754,15 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
             # gearbox side up to the engine's), the gearbox side above the neutral margin
             locks = (lau & (Fd > 0) & (we_l - we_kin < lock_slip)
                      & (we_kin >= c.neutral_margin * idle))
+            if st.ff is not None:     # the optimal's launch: at its schedule's lowest locked speed
+                locks &= (roll > 0) | (we_kin >= optimal_lock_speed(c, idle))
             mode = np.where(locks, DRIVE, mode)
             slips = mode == LAUNCH
             if slips.any():
                 j = np.flatnonzero(slips)
                 x_j, I_j, lau_Te[i, j], lau_clutch[i, j] = _slipping_engine(
                     c, we_l[j], idle_I[j], we_kin[j], asked[j], ceiling[j], slew, dt / sub, sub,
-                    Je, Tm, T_max, idle, roll[j])
+                    Je, Tm, T_max, idle, roll[j], st.ff is not None)
                 we_l[j], idle_I[j], lau_we[i, j] = x_j, I_j, x_j
         mode = np.where((mode == DRIVE) & (we_kin < c.neutral_margin * idle), NEUTRAL, mode)
         # the car: the force the driver asks for, within what the line and the engine can give
@@ -785,7 +801,8 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
 
 
 def _slipping_engine(c: Controls, we, integral, w_gearbox, asked, ceiling, slew: float,
-                     h: float, k: int, Je: float, Tm: float, T_max: float, idle: float, rolling):
+                     h: float, k: int, Je: float, Tm: float, T_max: float, idle: float, rolling,
+                     optimal: bool = False):
     """The engine over one step while the clutch slips (the plugin's kLaunch, at each of the
     ``k`` controller periods of ``h`` s): the clutch passes its capacity, the demand ``asked``
     (N m) reached from ``ceiling`` at ``slew`` N m/s (the CVT's) whatever the engine gives; the
@@ -800,14 +817,14 @@ def _slipping_engine(c: Controls, we, integral, w_gearbox, asked, ceiling, slew:
     if Je <= 0.0:          # no flywheel: at the launch speed where its full load gives the
         # capacity, else pulled down to the gearbox side at once (locked)
         cap = np.maximum(np.minimum(asked, ceiling + slew * k * h) if slew < math.inf else asked, 0.0)
-        wl = launch_speed(c, T_max, idle, rolling, cap, w_gearbox)
+        wl = launch_speed(c, T_max, idle, rolling, cap, w_gearbox, optimal)
         x = np.where(full_load(c, wl) >= cap, wl, w_gearbox)
         return x, I, np.minimum(cap, full_load(c, x)), cap * (x - w_gearbox)
     # the clutch's capacity and the launch speed at each period (one call for all k)
     steps = np.arange(1, k + 1, dtype=float)[:, None]
     caps = np.maximum(np.minimum(asked, ceiling + slew * steps * h) if slew < math.inf
                       else np.broadcast_to(asked, (k, x.size)), 0.0)
-    targets = launch_speed(c, T_max, idle, rolling, caps, w_gearbox)
+    targets = launch_speed(c, T_max, idle, rolling, caps, w_gearbox, optimal)
     for j in range(k):
         cap = caps[j]
         e = targets[j] - x

@@ -585,6 +585,9 @@ def plugin_config(design: Design, transmission: str, losses=None, line_losses=No
         # either car's overrun (the efficient CVT's target at no power, the optimal strategy's
         # where it asks no gear either): above the fuel cut
         "w_overrun": overrun_speed(e),
+        # the efficient CVT's band around its target; with the neutral margin, either car's
+        # optimal schedule's lowest locked speed (hcvt_mj.scenarios.cycle.optimum.followable_limits)
+        "speed_band": SPEED_BAND,
     }
     if transmission == "cvt":
         r, hs = design.ratios("as_built"), design.hydrostat
@@ -603,7 +606,7 @@ def plugin_config(design: Design, transmission: str, losses=None, line_losses=No
             "ool_power_step": OOL_POWER_STEP,
             "ool_rate": OOL_RATE, "optimal_rate": OPTIMAL_RATE, "w_floor": W_FLOOR,
             "power_time": POWER_TIME,
-            "hold_time": HOLD_TIME, "speed_band": SPEED_BAND, "engine_damping": ENGINE_DAMPING,
+            "hold_time": HOLD_TIME, "engine_damping": ENGINE_DAMPING,
             "Kleak": leakage_coefficient(hs.Vp, hs.Vm, losses) if losses is not None else 0.0,
             "n2": r.n2, "slip_in_rate": SLIP_IN_RATE,
             # the shift's cost in the efficient gear choice: the fuel model sampled, the
