@@ -962,6 +962,24 @@ static int BrakingSlipIn(const Cycle* c, const mjtNum* s, mjtNum w_gearbox) {
          w_gearbox >= c->neutral_margin * c->w_idle;
 }
 
+// the optimal stock truck's braking downshift on the car's kinetic energy: while the driver brakes
+// (T_wheels < 0) into a gear whose gearbox side turns faster than the engine (w_gearbox), the
+// engine idles through the gap (closed throttle above idle: its fuel cut above the cut's speed)
+// and the slipping clutch then spins it up, its torque braking the car in place of the brakes'.
+// The clutch's capacity: the motoring torque plus the flywheel's J (w_gearbox - we) / sync_time,
+// at most what the driver's braking asks at the engine (-T_wheels / ratio); 0 where that cannot
+// turn the closed-throttle engine faster (then it rev-matches on fuel, as the other strategies:
+// the engine held at the gearbox side's speed by the idle controller, the clutch open)
+static int Optimal(const mjtNum* s);
+static mjtNum KineticPull(const Cycle* c, const mjtNum* s, mjtNum we, mjtNum w_gearbox,
+                          mjtNum T_wheels, mjtNum ratio) {
+  if (c->cvt || !Optimal(s) || !(T_wheels < 0) || !(w_gearbox > we) || !(ratio > 0)) return 0.0;
+  mjtNum want = c->T_mot + s[kSJe] * (w_gearbox - we) / c->sync_time;
+  mjtNum most = -T_wheels / ratio;
+  mjtNum pull = want < most ? want : most;
+  return pull > c->T_mot ? pull : 0.0;
+}
+
 static Command Cmd(mjtNum Te, int lock, mjtNum capacity, mjtNum brake, int gear, mjtNum alpha) {
   Command cmd = {Te, capacity, brake, alpha, lock, gear};
   return cmd;
@@ -1030,6 +1048,8 @@ static Command Powertrain(const Cycle* c, mjtNum* s, mjtNum w, mjtNum we, mjtNum
         s[kSTeCeiling] = c->slip_in_rate * c->dt;
         return Cmd(0.0, 1, 0.0, Pos(-T_wheels), gear, alpha);
       }
+      mjtNum pull = KineticPull(c, s, we, Nt * w3, T_wheels, ratio);
+      if (pull > 0) return Cmd(-c->T_mot, 0, pull, Pos(-T_wheels - pull * ratio), gear, alpha);
       return Cmd(Idle(c, s, we, Nt * w3, 0.0), 0, 0.0, Pos(-T_wheels), gear, alpha);
     }
     if (F <= 0) {
@@ -1059,11 +1079,14 @@ static Command Powertrain(const Cycle* c, mjtNum* s, mjtNum w, mjtNum we, mjtNum
     Nt = c->gear[gear];
     mjtNum target = Nt * w3;
     mjtNum brake = Pos(-T_wheels);
+    // (the optimal strategy's braking downshift: the engine idles through the gap, KineticPull)
+    int kinetic = KineticPull(c, s, we, target, T_wheels, ratio) > 0;
     if (s[kSTstate] >= c->shift_timeout ||
-        (s[kSTstate] >= c->shift_slip_in && fabs(we - target) < 0.25 * target)) {
+        (s[kSTstate] >= c->shift_slip_in && (kinetic || fabs(we - target) < 0.25 * target))) {
       To(s, kLaunch);                  // the driver lets the clutch slip the rest in
       s[kSRolling] = 1;
     }
+    if (kinetic) return Cmd(Idle(c, s, we, c->w_idle, 0.0), 0, 0.0, brake, gear, alpha);
     mjtNum Te = s[kSJe] * (target - we) / c->sync_time;
     Te = Te > -c->T_mot ? Te : -c->T_mot;
     mjtNum hi = FullLoad(c, we);
@@ -1370,6 +1393,23 @@ HCVT_EXPORT int hcvt_cycle_slip_in_locks(const mjModel* m, const mjData* d, int 
   const Cycle* c = (const Cycle*)d->plugin_data[instance];
   (void)m;
   return c ? SlipInLocks(c, we, w_gearbox) : -1;
+}
+
+// the clutch's capacity with which the car's kinetic energy spins the closed-throttle engine up
+// in a braking downshift's slip-in (KineticPull; 0: none, the engine rev-matched on fuel) for the
+// strategy `strategy` (hcvt_mj.scenarios.cycle.control.STRATEGIES' index), the engine's
+// inertia J (kg m^2, the armed run's mass-matrix diagonal) at we, the gearbox side at w_gearbox,
+// the driver's wheel torque T_wheels through the overall ratio
+HCVT_EXPORT double hcvt_cycle_kinetic_pull(const mjModel* m, const mjData* d, int instance,
+                                           int strategy, double J, double we, double w_gearbox,
+                                           double T_wheels, double ratio) {
+  const Cycle* c = (const Cycle*)d->plugin_data[instance];
+  (void)m;
+  if (!c) return NAN;
+  mjtNum s[kNState] = {0};
+  s[kSStrategy] = strategy;
+  s[kSJe] = J;
+  return KineticPull(c, s, we, w_gearbox, T_wheels, ratio);
 }
 
 // the launch's lock (1 locks) for the strategy `strategy` (hcvt_mj.scenarios.cycle.control.

@@ -43,6 +43,7 @@ for name, restype, args in (
         ("hcvt_cycle_slip_in_locks", _I, [_D, _D]),
         ("hcvt_cycle_launch_speed", _D, [_I, _I, _D, _D]),
         ("hcvt_cycle_launch_locks", _I, [_I, _I, _D, _D, _D]),
+        ("hcvt_cycle_kinetic_pull", _D, [_I, _D, _D, _D, _D, _D]),
         ("hcvt_cycle_braking_slip_in", _I, [_I, _I, _D]),
         ("hcvt_cycle_full_load", _D, [_D]),
         ("hcvt_cycle_brake_blend", _I, [_D, _D, _D, _D, ctypes.POINTER(_D)])):
@@ -93,6 +94,10 @@ class Laws:
     def launch_locks(self, strategy, rolling, we, w_gearbox, we_locked):
         return _lib.hcvt_cycle_launch_locks(*self._a, cc.STRATEGIES.index(strategy), int(rolling),
                                             we, w_gearbox, we_locked)
+
+    def kinetic_pull(self, strategy, J, we, w_gearbox, T_wheels, ratio):
+        return _lib.hcvt_cycle_kinetic_pull(*self._a, cc.STRATEGIES.index(strategy), J, we,
+                                            w_gearbox, T_wheels, ratio)
 
     def braking_slip_in(self, strategy, rolling, w_gearbox):
         return _lib.hcvt_cycle_braking_slip_in(*self._a, cc.STRATEGIES.index(strategy),
@@ -212,6 +217,28 @@ def test_the_optimal_launch_locks_at_its_schedules_lowest_locked_speed(transmiss
             assert laws.launch_locks(strategy, rolling, wg + 2 * cc.SLIP_LOCK, wg, 1.01 * lock) == 0
             slow = 0.99 * cc.NEUTRAL_MARGIN * ENGINE.idle_speed
             assert laws.launch_locks(strategy, rolling, slow, slow, 1.01 * lock) == 0
+
+
+def test_the_optimal_stock_trucks_braking_downshift_spins_the_engine_up_on_the_cars_energy():
+    """The clutch's capacity in a braking downshift's slip-in (KineticPull): the optimal stock
+    truck's is the motoring torque plus J (w_gearbox - we) / SYNC_TIME, within what the driver's
+    braking asks at the engine; none (0: the engine rev-matches on fuel) where the driver does not
+    brake, the gearbox side does not turn faster, the braking cannot turn a closed-throttle engine
+    faster, for the other strategies and for the CVT (its line opened the relief valve)."""
+    J, we, wg, ratio = ENGINE.inertia, 1200.0 * RPM, 1800.0 * RPM, 12.0
+    want = T_MOT + J * (wg - we) / cc.SYNC_TIME
+    brake = -3.0 * want * ratio                       # the driver brakes three times that
+    assert STOCK_LAWS.kinetic_pull("optimal", J, we, wg, brake, ratio) == pytest.approx(want, rel=1e-12)
+    # within the driver's braking at the engine: at 0.8 x want, that much
+    light = -0.8 * want * ratio
+    assert STOCK_LAWS.kinetic_pull("optimal", J, we, wg, light, ratio) == pytest.approx(0.8 * want, rel=1e-12)
+    # braking that cannot turn the closed-throttle engine faster, no braking, an upshift: none
+    assert STOCK_LAWS.kinetic_pull("optimal", J, we, wg, -0.99 * T_MOT * ratio, ratio) == 0.0
+    assert STOCK_LAWS.kinetic_pull("optimal", J, we, wg, 0.0, ratio) == 0.0
+    assert STOCK_LAWS.kinetic_pull("optimal", J, wg, we, brake, ratio) == 0.0
+    for strategy in ("paper", "efficient"):
+        assert STOCK_LAWS.kinetic_pull(strategy, J, we, wg, brake, ratio) == 0.0
+    assert LAWS.kinetic_pull("optimal", J, we, wg, brake, ratio) == 0.0
 
 
 def _slip_ins(c) -> np.ndarray:
