@@ -970,7 +970,6 @@ static int BrakingSlipIn(const Cycle* c, const mjtNum* s, mjtNum w_gearbox) {
 // at most what the driver's braking asks at the engine (-T_wheels / ratio); 0 where that cannot
 // turn the closed-throttle engine faster (then it rev-matches on fuel, as the other strategies:
 // the engine held at the gearbox side's speed by the idle controller, the clutch open)
-static int Optimal(const mjtNum* s);
 static mjtNum KineticPull(const Cycle* c, const mjtNum* s, mjtNum we, mjtNum w_gearbox,
                           mjtNum T_wheels, mjtNum ratio) {
   if (c->cvt || !Optimal(s) || !(T_wheels < 0) || !(w_gearbox > we) || !(ratio > 0)) return 0.0;

@@ -168,7 +168,7 @@ def test_after_a_shift_the_engine_is_held_at_the_gearbox_sides_speed(demand):
 
 
 @pytest.mark.parametrize("transmission", ["cvt", "stock"])
-def test_the_optimal_strategy_launches_as_its_bound_from_idle_up(transmission):
+def test_the_optimal_strategy_launches_from_its_schedules_lowest_locked_speed_up(transmission):
     """From standstill the optimal strategy holds the engine at the lowest speed whose full load
     gives the clutch's demand, at least its schedule's lowest locked speed (NEUTRAL_MARGIN x (1 +
     SPEED_BAND) x idle, followable_limits), below the 1200-2000 rpm launch line the other

@@ -258,8 +258,9 @@ def test_the_stock_trucks_optimal_drive_is_valid_and_burns_no_less_than_its_boun
     """UDDS 0-160 s, ideal parts, ending at a stop (so the car ends with the trace's energy: on
     0-200 s it ended 0.28 km/h behind at 67 km/h, 2 kJ short, and 0.31 % below the bound): the
     stock truck on its bound's gears valid, at or above the bound's fuel (the least any drive of
-    this car can burn), and at most 2 % above it (measured 1.52 %; a guard on the optimal
-    launch, not the goal: the 1 % goal is the whole cycles' in validation/optimum.py)."""
+    this car can burn), and at most 2 % above it (measured 0.12 %, 1.52 % with the optimal launch
+    but before the braking downshift on the car's energy; a guard on both, not the goal: the 1 %
+    goal is the whole cycles' in validation/optimum.py)."""
     segment = load_cycle("udds").segment(0.0, 160.0)
     assert segment.speed(np.array([segment.duration]))[0] == 0.0
     ff, b, _ = optimal_feedforward(segment, DESIGN, "stock", "paper")

@@ -643,6 +643,7 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
     motoring torque (N m), the shift's rev-matching's floor."""
     n, N = len(ds), w.size
     st = _Strategy(ds, transmission, strategy, c, dt, feedforward)
+    kinetic_shifts = st.ff is not None and not st.cvt     # (KineticPull's: the optimal stock truck)
     e = ds.base.engine
     idle, lock_slip = e.idle_speed, c.slip_lock
     states = np.empty((N, n), np.int8)
@@ -729,8 +730,8 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
         # the optimal stock truck's braking downshift on the car's kinetic energy (the plugin's
         # KineticPull): the engine idles through the gap, then the slip-in locks (the flywheel's
         # speed rise taken from the drive's braking)
-        kinetic = ((mode == SHIFT) & (st.ff is not None) & (not st.cvt) & (Fd < 0)
-                   & (we_kin > we_gap) & (-Fd * R / np.maximum(ratio, 1e-12) > Tm))
+        kinetic = ((mode == SHIFT) & (Fd < 0) & (we_kin > we_gap)
+                   & (-Fd * R / np.maximum(ratio, 1e-12) > Tm)) if kinetic_shifts else False
         if gap0.any():              # the gap's end: the driver lets the clutch slip the rest in
             gap_t = np.where(gap0, gap_t + dt, gap_t)
             ends = gap0 & ((gap_t >= c.shift_timeout - 1e-9) | ((gap_t >= c.shift_slip_in - 1e-9)
@@ -740,7 +741,9 @@ def _decide(ds: DesignSet, transmission: str, strategy: str, c: Controls, dt: fl
         if gap.any():               # declutched: the engine rev-matches toward the new gear
             x = np.where(gap, we_gap - we_kin, 0.0)
             x_end = _rev_match(x, dt, c.sync_time, Tm / Je, full_load(c, we_gap) / Je)
-            x_end = np.where(kinetic & gap, np.maximum(we_gap - Tm / Je * dt, idle) - we_kin, x_end)
+            if kinetic_shifts:
+                x_end = np.where(kinetic & gap, np.maximum(we_gap - Tm / Je * dt, idle) - we_kin,
+                                 x_end)
             gap_Te[i] = np.where(gap, Je * (x_end - x) / dt, 0.0)
             we_gap = np.where(gap, we_kin + x_end, we_gap)
             gap_we[i] = np.where(gap, we_gap, 0.0)
